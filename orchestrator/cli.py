@@ -1,0 +1,71 @@
+"""The `cosim` command line.
+
+    cosim build [NAME ...] [--force]     compile fmu_src/NAME into fmus/NAME.fmu (all by default)
+    cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
+
+Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from orchestrator import __version__
+from orchestrator.errors import CosimError
+
+
+def _build(args: argparse.Namespace) -> int:
+    from orchestrator.fmu.build import build_all
+
+    for result in build_all(args.names or None, force=args.force):
+        state = "built" if result.rebuilt else "up to date"
+        print(f"{result.name:16s} {state:10s} {result.path}")
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from orchestrator.fmu.validate import validate
+
+    failed = 0
+    for path in args.fmus:
+        problems = validate(Path(path))
+        if problems:
+            failed += 1
+            for problem in problems:
+                print(f"FAIL {problem}")
+        else:
+            print(f"ok   {Path(path).name}")
+    if failed:
+        print(f"{failed} of {len(args.fmus)} FMUs failed validation")
+    return 1 if failed else 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    build = sub.add_parser("build", help="compile the FMUs of fmu_src/ into fmus/")
+    build.add_argument("names", nargs="*", help="models to build (default: all)")
+    build.add_argument("--force", action="store_true", help="rebuild even when up to date")
+    build.set_defaults(func=_build)
+
+    validate = sub.add_parser("validate", help="validate FMUs with fmpy and run ten steps")
+    validate.add_argument("fmus", nargs="+", help="FMU files")
+    validate.set_defaults(func=_validate)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CosimError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

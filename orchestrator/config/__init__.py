@@ -1,0 +1,1 @@
+"""Layer 1: configuration files (YAML), their references and schemas."""

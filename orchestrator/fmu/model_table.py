@@ -1,0 +1,290 @@
+"""An FMU's variable table (`fmu_src/NAME/model.yaml`): read, check, expand.
+
+The table is the one description of an FMU's variables; `codegen` turns it into the model
+description XML and the C variable table. Checks here make a wrong table fail at build time with the
+file, the variable and the allowed values named.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
+
+from orchestrator.config.vehicle import is_reference, resolve_reference
+from orchestrator.errors import InputError, did_you_mean
+
+WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
+TYPES = ("Real", "Integer", "Boolean", "String")
+CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local")
+VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
+
+DEFAULT_VARIABILITY = {
+    "parameter": "fixed",
+    "calculatedParameter": "fixed",
+    "input": "continuous",
+    "output": "continuous",
+    "local": "continuous",
+}
+
+
+class VariableSpec(BaseModel):
+    """One row of the table, as written (before per-wheel expansion)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str
+    type: str = "Real"
+    causality: str
+    variability: str | None = None
+    unit: str | None = None
+    start: float | int | bool | str | None = None
+    min: float | None = None
+    max: float | None = None
+    description: str = ""
+    per_wheel: bool = False
+    depends: list[str] = []
+    state: bool = False
+    allowed: list[str] | None = None
+
+    @field_validator("name")
+    @classmethod
+    def _identifier(cls, v: str) -> str:
+        if not v.isidentifier():
+            raise ValueError(f"'{v}' is not a C identifier (letters, digits, _; not starting with a digit)")
+        return v
+
+
+class ModelSpec(BaseModel):
+    """The whole table file."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str
+    description: str = ""
+    version: str = "0.1.0"
+    model_exchange: bool = False
+    sources: list[str]
+    variables: list[VariableSpec]
+
+
+@dataclass
+class Variable:
+    """One FMI scalar variable after expansion, with its value reference and C index."""
+
+    name: str
+    type: str
+    causality: str
+    variability: str
+    unit: str | None
+    start: Any
+    min: float | None
+    max: float | None
+    description: str
+    depends: list[str]
+    allowed: list[str] | None
+    index: int = 0  # position within its type's array in C
+    vr: int = 0  # value reference, unique across types
+    state: bool = False
+    derivative_of: str | None = None
+
+    @property
+    def c_name(self) -> str:
+        """C-safe form of the name: der(x) -> der_x."""
+        return self.name.replace("der(", "der_").replace(")", "")
+
+
+@dataclass
+class ModelTable:
+    """A checked, expanded variable table."""
+
+    name: str
+    description: str
+    version: str
+    model_exchange: bool
+    sources: list[str]
+    folder: Path
+    variables: list[Variable] = field(default_factory=list)
+
+    def of_type(self, type_name: str) -> list[Variable]:
+        return [v for v in self.variables if v.type == type_name]
+
+    def by_name(self) -> dict[str, Variable]:
+        return {v.name: v for v in self.variables}
+
+    @property
+    def states(self) -> list[Variable]:
+        return [v for v in self.variables if v.state]
+
+
+def _fail(path: Path, where: str, message: str) -> InputError:
+    return InputError(f"{path}: {where}: {message}")
+
+
+def _check_choice(path: Path, where: str, key: str, value: str, options: tuple[str, ...]) -> None:
+    if value not in options:
+        raise _fail(path, where, f"{key} '{value}' is not one of {', '.join(options)}{did_you_mean(value, options)}")
+
+
+def _resolve_start(path: Path, spec: VariableSpec) -> Any:
+    where = f"variable '{spec.name}'"
+    start = spec.start
+    if is_reference(start):
+        start = resolve_reference(str(start), f"{path}: {where}")
+    if start is None:
+        if spec.causality in ("parameter", "input") or spec.variability == "constant":
+            raise _fail(path, where, f"a {spec.causality} needs a start value")
+        return None
+    try:
+        if spec.type == "Real":
+            return float(start)
+        if spec.type == "Integer":
+            if isinstance(start, bool) or float(start) != int(start):
+                raise ValueError
+            return int(start)
+        if spec.type == "Boolean":
+            if not isinstance(start, bool):
+                raise ValueError
+            return start
+        return str(start)
+    except (TypeError, ValueError):
+        raise _fail(path, where, f"start {start!r} is not a valid {spec.type}") from None
+
+
+def _check_spec(path: Path, spec: VariableSpec) -> None:
+    where = f"variable '{spec.name}'"
+    _check_choice(path, where, "type", spec.type, TYPES)
+    _check_choice(path, where, "causality", spec.causality, CAUSALITIES)
+    if spec.variability is not None:
+        _check_choice(path, where, "variability", spec.variability, VARIABILITIES)
+    if spec.type == "Real" and not spec.unit:
+        raise _fail(path, where, "a Real needs a unit (write unit: \"1\" for a dimensionless value)")
+    if spec.type != "Real" and spec.unit:
+        raise _fail(path, where, f"only Real variables carry a unit (this one is {spec.type})")
+    if spec.state and (spec.type != "Real" or spec.causality != "local"):
+        raise _fail(path, where, "a state must be a Real local")
+    if spec.allowed is not None and spec.type != "String":
+        raise _fail(path, where, "allowed: is for String variables")
+    if spec.min is not None and spec.max is not None and spec.min > spec.max:
+        raise _fail(path, where, f"min {spec.min} is above max {spec.max}")
+    if spec.depends and spec.causality != "output":
+        raise _fail(path, where, "depends: is for outputs")
+
+
+def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[Variable]:
+    """Rows -> scalar variables; `depends: [hub_z]` on a per-wheel row means the same wheel's hub_z."""
+    variability = spec.variability or DEFAULT_VARIABILITY[spec.causality]
+    start = _resolve_start(path, spec)
+    if start is not None and spec.type in ("Real", "Integer"):
+        if (spec.min is not None and start < spec.min) or (spec.max is not None and start > spec.max):
+            raise _fail(path, f"variable '{spec.name}'", f"start {start} is outside [{spec.min}, {spec.max}]")
+    if start is not None and spec.allowed is not None and start not in spec.allowed:
+        raise _fail(path, f"variable '{spec.name}'", f"start '{start}' is not one of {', '.join(spec.allowed)}")
+    suffixes = [f"_{w}" for w in WHEELS] if spec.per_wheel else [""]
+    expanded = []
+    for suffix in suffixes:
+        depends = [d + suffix if d in per_wheel_names else d for d in spec.depends]
+        expanded.append(
+            Variable(
+                name=spec.name + suffix,
+                type=spec.type,
+                causality=spec.causality,
+                variability=variability,
+                unit=spec.unit,
+                start=start,
+                min=spec.min,
+                max=spec.max,
+                description=spec.description + (f" ({suffix[1:]} wheel)" if suffix else ""),
+                depends=depends,
+                allowed=spec.allowed,
+                state=spec.state,
+            )
+        )
+    return expanded
+
+
+def _derivative_unit(unit: str) -> str:
+    """Unit of d/dt of a quantity in `unit`: m -> m/s, m/s -> m/s2, 1 -> 1/s."""
+    if unit == "1":
+        return "1/s"
+    return unit[:-2] + "/s2" if unit.endswith("/s") else unit + "/s"
+
+
+def load_table(folder: Path) -> ModelTable:
+    """Read and check `folder/model.yaml`; raise InputError naming the file and variable on any fault."""
+    path = folder / "model.yaml"
+    try:
+        with open(path, encoding="utf-8") as f:
+            raw = yaml.safe_load(f)
+    except FileNotFoundError:
+        raise InputError(f"{path}: model table not found") from None
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not valid YAML: {e}") from None
+    try:
+        spec = ModelSpec.model_validate(raw)
+    except ValidationError as e:
+        first = e.errors()[0]
+        location = ".".join(str(p) for p in first["loc"])
+        raise InputError(f"{path}: {location}: {first['msg']}") from None
+    if spec.name != folder.name:
+        raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
+    for source in spec.sources:
+        if not (folder / source).is_file():
+            raise InputError(f"{path}: sources: file '{source}' not found in {folder}")
+
+    for row in spec.variables:
+        _check_spec(path, row)
+    per_wheel_names = {r.name for r in spec.variables if r.per_wheel}
+    variables: list[Variable] = []
+    for row in spec.variables:
+        variables.extend(_expand(row, path, per_wheel_names))
+
+    derivatives = []
+    for v in variables:
+        if v.state:
+            derivatives.append(
+                Variable(
+                    name=f"der({v.name})",
+                    type="Real",
+                    causality="local",
+                    variability="continuous",
+                    unit=_derivative_unit(v.unit or "1"),
+                    start=None,
+                    min=None,
+                    max=None,
+                    description=f"time derivative of {v.name}",
+                    depends=[],
+                    allowed=None,
+                    derivative_of=v.name,
+                )
+            )
+    variables.extend(derivatives)
+    _check_unique_and_dependencies(path, variables)
+
+    table = ModelTable(spec.name, spec.description, spec.version, spec.model_exchange, spec.sources, folder)
+    vr = 0
+    for type_name in TYPES:
+        for index, v in enumerate(v for v in variables if v.type == type_name):
+            v.index, v.vr = index, vr
+            vr += 1
+            table.variables.append(v)
+    return table
+
+
+def _check_unique_and_dependencies(path: Path, variables: list[Variable]) -> None:
+    seen: set[str] = set()
+    for v in variables:
+        if v.name in seen:
+            raise _fail(path, f"variable '{v.name}'", "duplicate name (each name may appear once)")
+        seen.add(v.name)
+    c_names = [v.c_name for v in variables]
+    if len(set(c_names)) != len(c_names):
+        raise InputError(f"{path}: two variables map to the same C name")
+    inputs = {v.name for v in variables if v.causality == "input"}
+    for v in variables:
+        for d in v.depends:
+            if d not in inputs:
+                raise _fail(path, f"variable '{v.name}'", f"depends on '{d}', which is not an input{did_you_mean(d, inputs)}")
