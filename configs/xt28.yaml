@@ -23,8 +23,8 @@ arm:
   length:        {value: 1.008,   unit: m,   source: "data pack §1.1 (l1, pivot to wheel centre)"}
   eye_distance:  {value: 1.2098,  unit: m,   source: "data pack §1.1 (fit to thesis T2: a)"}
   mount_distance: {value: 0.4794, unit: m,   source: "data pack §1.1 (fit to thesis T2: b)"}
-  mount_angle:   {value: 0.927115, unit: rad, source: "data pack §1.1 (fit to thesis T2: gamma0 = 53.12 deg)"}
-  mean_angle:    {value: -0.106989, unit: rad, source: "thesis T2 (-6.13 deg, actuator 1.049 m)"}
+  mount_angle:   {value: 0.9271188987, unit: rad, source: "data pack §1.1 (fit to thesis T2: gamma0 = 53.12 deg)"}
+  mean_angle:    {value: -0.1069886831472524, unit: rad, source: "thesis T2 (-6.13 deg, actuator 1.049 m)"}
   # +1: the wheel is ahead of its pivot (leading arm); -1: behind it (trailing arm).
   direction_front:  {value: 1.0,  unit: "1", source: estimate}
   direction_middle: {value: -1.0, unit: "1", source: estimate}

@@ -27,7 +27,7 @@ variables:
      description: "Angle gamma0 of the actuator law"}
   - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mean_angle",
      description: "Arm angle at which the spring is at its static length"}
-  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: -0.106989,
+  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: "xt28:arm.mean_angle",
      description: "Arm angle from the body"}
   - {name: arm_rate, per_wheel: true, type: Real, causality: input, unit: rad/s, start: 0.0,
      description: "Arm angular rate from the body"}

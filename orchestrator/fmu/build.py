@@ -67,8 +67,8 @@ def model_folders(src: Path | None = None) -> list[Path]:
     return sorted(p for p in src.iterdir() if p.is_dir() and (p / "model.yaml").is_file())
 
 
-def _common_files(src: Path) -> list[Path]:
-    common = src / COMMON_DIR_NAME
+def _common_files() -> list[Path]:
+    common = fmu_src_dir() / COMMON_DIR_NAME
     return sorted(common.glob("*.[ch]")) + sorted((common / "fmi2").glob("*.h"))
 
 
@@ -126,8 +126,7 @@ def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, l
 def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False) -> BuildResult:
     """Build one model folder into `out_dir/NAME.fmu` unless it is up to date."""
     table = load_table(folder)
-    src = folder.parent
-    common = _common_files(src)
+    common = _common_files()
     files = common + _model_files(table)
     fmu_path = out_dir / f"{table.name}.fmu"
     work = project_root() / "build" / table.name

@@ -50,6 +50,11 @@ class VariableSpec(BaseModel):
     state: bool = False
     allowed: list[str] | None = None
 
+    @field_validator("unit", mode="before")
+    @classmethod
+    def _unit_text(cls, v: object) -> object:
+        return str(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
     @field_validator("name")
     @classmethod
     def _identifier(cls, v: str) -> str:
@@ -227,8 +232,7 @@ def load_table(folder: Path) -> ModelTable:
         spec = ModelSpec.model_validate(raw)
     except ValidationError as e:
         first = e.errors()[0]
-        location = ".".join(str(p) for p in first["loc"])
-        raise InputError(f"{path}: {location}: {first['msg']}") from None
+        raise InputError(f"{path}: {_describe_location(raw, first['loc'])}: {first['msg']}") from None
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
     for source in spec.sources:
@@ -272,6 +276,18 @@ def load_table(folder: Path) -> ModelTable:
             vr += 1
             table.variables.append(v)
     return table
+
+
+def _describe_location(raw: Any, loc: tuple) -> str:
+    """'variables.16.unit' -> "variable 'hub_z' (row 17), key 'unit'" when the row has a name."""
+    if len(loc) >= 2 and loc[0] == "variables" and isinstance(loc[1], int):
+        try:
+            name = raw["variables"][loc[1]].get("name", "?")
+        except (KeyError, IndexError, TypeError, AttributeError):
+            name = "?"
+        rest = ".".join(str(p) for p in loc[2:])
+        return f"variable '{name}' (row {loc[1] + 1})" + (f", key '{rest}'" if rest else "")
+    return ".".join(str(p) for p in loc)
 
 
 def _check_unique_and_dependencies(path: Path, variables: list[Variable]) -> None:

@@ -1,0 +1,216 @@
+"""The FMU toolchain: variable tables, generation, build, validation, and the FMI layer's guards."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from xml.etree import ElementTree
+from pathlib import Path
+
+import pytest
+import yaml
+from fmpy import read_model_description
+
+from orchestrator.errors import InputError
+from orchestrator.fmu import build as build_module
+from orchestrator.fmu.model_table import load_table
+from orchestrator.paths import fmu_src_dir
+
+ALL_MODELS = ("road", "susp_passive", "tire_point", "xt28_body")
+
+
+def cosim(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True, env=env)
+
+
+def make_model(tmp_path: Path, rows: list[dict], name: str = "probe") -> Path:
+    """A model folder holding a copy of the tire's physics with the given variable rows."""
+    folder = tmp_path / name
+    folder.mkdir()
+    shutil.copy(fmu_src_dir() / "tire_point" / "model.c", folder / "model.c")
+    (folder / "model.yaml").write_text(yaml.safe_dump({"name": name, "sources": ["model.c"], "variables": rows}))
+    return folder
+
+
+def tire_rows() -> list[dict]:
+    return yaml.safe_load((fmu_src_dir() / "tire_point" / "model.yaml").read_text())["variables"]
+
+
+# ---- every FMU validates in an importer we did not write ------------------------------------
+
+def test_every_model_is_built(fmus):
+    assert set(ALL_MODELS) <= set(fmus)
+
+
+def test_cosim_validate_passes_on_every_fmu(fmus):
+    result = cosim("validate", *[str(p) for p in fmus.values()])
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.count("ok ") == len(fmus)
+
+
+def test_fmu_ships_its_sources_listed_in_the_model_description(fmus):
+    for name, path in fmus.items():
+        with zipfile.ZipFile(path) as zf:
+            shipped = {Path(n).name for n in zf.namelist() if n.startswith("sources/")}
+            root = ElementTree.fromstring(zf.read("modelDescription.xml"))
+        listed = {f.get("name") for f in root.findall("./CoSimulation/SourceFiles/File")}
+        assert listed and listed <= shipped, name
+        assert {"fmi2_layer.c", "model_vars.c", "model.h", "model_vars.h", "fmi2Functions.h"} <= shipped
+
+
+def test_xml_and_c_table_come_from_the_same_rows(fmus):
+    """Each variable in modelDescription.xml appears in model_vars.c with the same index order."""
+    for name, path in fmus.items():
+        description = read_model_description(str(path))
+        with zipfile.ZipFile(path) as zf:
+            c_table = zf.read("sources/model_vars.c").decode()
+        c_names = re.findall(r'^    \{"([^"]+)", CAUSALITY', c_table, flags=re.M)
+        xml_names = [v.name for v in sorted(description.modelVariables, key=lambda v: v.valueReference)]
+        assert c_names == xml_names, name
+
+
+def test_sources_inside_the_fmu_rebuild_it(fmus, tmp_path):
+    """Another tool can rebuild the binary from sources/ alone (with its own FMI headers)."""
+    with zipfile.ZipFile(fmus["tire_point"]) as zf:
+        zf.extractall(tmp_path)
+    sources = sorted(str(p) for p in (tmp_path / "sources").glob("*.c"))
+    result = subprocess.run(["gcc", "-shared", "-fPIC", f"-I{tmp_path / 'sources'}", "-o",
+                             str(tmp_path / "rebuilt.so"), *sources, "-lm"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+def test_validate_catches_a_missing_exported_symbol(fmus, tmp_path):
+    """fmpy's XML validation passes such an FMU; the real load must not."""
+    with zipfile.ZipFile(fmus["tire_point"]) as zf:
+        zf.extractall(tmp_path / "unzipped")
+    layer = tmp_path / "unzipped" / "sources" / "fmi2_layer.c"
+    text = layer.read_text()
+    assert "FMI2_Export fmi2Status fmi2DoStep(" in text
+    layer.write_text(text.replace("FMI2_Export fmi2Status fmi2DoStep(", "fmi2Status not_exported_do_step("))
+    sources = sorted(str(p) for p in (tmp_path / "unzipped" / "sources").glob("*.c"))
+    library = tmp_path / "unzipped" / "binaries" / "linux64" / "tire_point.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-fvisibility=hidden",
+                    f"-I{tmp_path / 'unzipped' / 'sources'}", "-o", str(library), *sources, "-lm"], check=True)
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(broken, "w") as zf:
+        for file in (tmp_path / "unzipped").rglob("*"):
+            if file.is_file():
+                zf.write(file, file.relative_to(tmp_path / "unzipped").as_posix())
+    result = cosim("validate", str(broken))
+    assert result.returncode == 1
+    assert "broken.fmu" in result.stdout and "fmi2DoStep" in result.stdout
+
+
+def test_validate_rejects_a_file_that_is_not_an_fmu(tmp_path):
+    bogus = tmp_path / "bogus.fmu"
+    bogus.write_text("not a zip")
+    result = cosim("validate", str(bogus))
+    assert result.returncode == 1 and "bogus.fmu: not an FMU" in result.stdout
+
+
+# ---- build: incremental, atomic, clear errors -----------------------------------------------
+
+def test_build_skips_what_did_not_change_and_rebuilds_what_did(tmp_path, monkeypatch):
+    monkeypatch.setattr(build_module, "project_root", lambda: tmp_path)
+    folder = make_model(tmp_path / "src", tire_rows()) if (tmp_path / "src").mkdir() is None else None
+    compiler = build_module.find_compiler()
+    out = tmp_path / "fmus"
+    first = build_module.build_model(folder, out, compiler)
+    second = build_module.build_model(folder, out, compiler)
+    assert first.rebuilt and not second.rebuilt
+    (folder / "model.c").write_text((folder / "model.c").read_text() + "\n/* changed */\n")
+    third = build_module.build_model(folder, out, compiler)
+    assert third.rebuilt
+    assert [p.name for p in out.iterdir()] == ["probe.fmu"]  # no temporary file left behind
+
+
+def test_build_without_a_compiler_is_bad_input(tmp_path):
+    env = {"PATH": "/usr/bin:/bin", "CC": "no-such-compiler-cc"}
+    import os
+
+    result = cosim("build", env={**os.environ, **env})
+    assert result.returncode == 2
+    assert "no C compiler found" in result.stderr and "no-such-compiler-cc" in result.stderr
+
+
+def test_build_of_an_unknown_model_suggests_the_nearest():
+    result = cosim("build", "tire_pont")
+    assert result.returncode == 2 and "did you mean 'tire_point'" in result.stderr
+
+
+@pytest.mark.parametrize(
+    "mutate, expected",
+    [
+        (lambda rows: rows + [dict(rows[0])], "variable 'stiffness': duplicate name"),
+        (lambda rows: [{**rows[0], "causality": "paramter"}] + rows[1:],
+         "causality 'paramter' is not one of parameter, calculatedParameter, input, output, local (did you mean 'parameter'?)"),
+        (lambda rows: [{k: v for k, v in rows[0].items() if k != "unit"}] + rows[1:], "variable 'stiffness': a Real needs a unit"),
+        (lambda rows: [{**rows[0], "start": "xt28:tire.stifness"}] + rows[1:], "did you mean 'stiffness'"),
+        (lambda rows: [{**rows[0], "start": -5.0}] + rows[1:], "start -5.0 is outside [1.0, None]"),
+    ],
+)
+def test_wrong_model_table_is_rejected_naming_file_and_variable(tmp_path, mutate, expected):
+    folder = make_model(tmp_path, mutate(tire_rows()))
+    with pytest.raises(InputError) as error:
+        load_table(folder)
+    assert str(folder / "model.yaml") in str(error.value)
+    assert expected in str(error.value)
+
+
+def test_per_wheel_rows_expand_in_wheel_order():
+    table = load_table(fmu_src_dir() / "tire_point")
+    names = [v.name for v in table.variables if v.name.startswith("tire_fz_")]
+    assert names == [f"tire_fz_{w}" for w in ("fl", "fr", "ml", "mr", "rl", "rr")]
+    fz_fl = table.by_name()["tire_fz_fl"]
+    assert fz_fl.depends == ["hub_z_fl", "hub_vz_fl", "hub_vx_fl", "road_z_fl", "road_dzdx_fl"]
+
+
+# ---- the FMI layer's guards ---------------------------------------------------------------
+
+def _slave(path: Path, tmp_path: Path):
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    from orchestrator.fmu.callbacks import MessageLog
+
+    description = read_model_description(str(path))
+    unzipped = extract(str(path), unzipdir=str(tmp_path / "unzipped"))
+    log = MessageLog()
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
+    slave.instantiate(callbacks=log.callbacks)
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    return slave, vr, log
+
+
+def test_parameter_out_of_range_is_refused_and_stepping_after_an_error_fails(fmus, tmp_path):
+    slave, vr, log = _slave(fmus["tire_point"], tmp_path)
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        with pytest.raises(Exception):
+            slave.setReal([vr["stiffness"]], [-1.0])
+        assert "variable 'stiffness' = -1 is outside its range [1, inf]" in log.last_error()
+        with pytest.raises(Exception):
+            slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+        assert "called after an earlier error" in log.last_error()
+        slave.reset()  # reset recovers the instance
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+    finally:
+        slave.freeInstance()
+
+
+def test_outputs_cannot_be_set(fmus, tmp_path):
+    slave, vr, log = _slave(fmus["tire_point"], tmp_path)
+    try:
+        with pytest.raises(Exception):
+            slave.setReal([vr["tire_fz_fl"]], [1.0])
+        assert "variable 'tire_fz_fl' cannot be set now" in log.last_error()
+    finally:
+        slave.freeInstance()
