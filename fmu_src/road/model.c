@@ -1,0 +1,135 @@
+/* model.c - FMI glue of the road FMU: parameters -> RoadProfile (road.c) -> per-wheel outputs.
+ *
+ * Wheels fl, ml, rl run on the left track, fr, mr, rr on the right.  Wheels on one track see the
+ * same profile; the delay between axles follows from their hub_x.  The road has no state, so
+ * model_step only refreshes the outputs from the held inputs.
+ */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model.h"
+#include "road.h"
+
+#define DEFAULT_TRACK_FILE "skogforsk_track_estimate.csv" /* in the FMU's resources/ */
+#define WINDOW_SAMPLES 7                                  /* road_window_0 .. road_window_6 */
+
+/* Track of each wheel, in the order W_FL .. W_RR. */
+static const int WHEEL_SIDE[N_WHEELS] = {ROAD_LEFT, ROAD_RIGHT, ROAD_LEFT,
+                                         ROAD_RIGHT, ROAD_LEFT, ROAD_RIGHT};
+
+/* Index of the fl variable of each window sample (each is its own per-wheel block). */
+static const int WINDOW_FL[WINDOW_SAMPLES] = {R_road_window_0_fl, R_road_window_1_fl,
+                                              R_road_window_2_fl, R_road_window_3_fl,
+                                              R_road_window_4_fl, R_road_window_5_fl,
+                                              R_road_window_6_fl};
+
+static const char *string_param(const ModelInstance *m, int index)
+{
+    return m->s[index] ? m->s[index] : "";
+}
+
+/* Path of the obstacle file: track_file, or the shipped estimate under resource_dir (malloc'd). */
+static fmi2Status track_path(ModelInstance *m, char **path)
+{
+    const char *file = string_param(m, S_track_file);
+    if (file[0]) {
+        *path = malloc(strlen(file) + 1);
+        if (*path) strcpy(*path, file);
+    } else {
+        if (!m->resource_dir)
+            return model_error(m, "road: mode 'track' with an empty track_file needs the FMU's "
+                                  "resources folder, but the importer gave no resource location; "
+                                  "set track_file to a CSV path");
+        size_t len = strlen(m->resource_dir);
+        int slash = len > 0 && m->resource_dir[len - 1] == '/';
+        *path = malloc(len + sizeof DEFAULT_TRACK_FILE + 2);
+        if (*path) strcat(strcat(strcpy(*path, m->resource_dir), slash ? "" : "/"), DEFAULT_TRACK_FILE);
+    }
+    return *path ? fmi2OK : model_error(m, "road: out of memory");
+}
+
+static fmi2Status fill_iso8608(ModelInstance *m, RoadProfile *p, char *err, size_t err_len)
+{
+    RoadIsoParams ip;
+    ip.iso_class = string_param(m, S_iso_class);
+    ip.waviness = m->r[R_waviness];
+    ip.n_min = m->r[R_n_min];
+    ip.n_max = m->r[R_n_max];
+    ip.track_width = m->r[R_track_width];
+    ip.seed = (uint64_t)(int64_t)m->i[I_seed];
+    return road_fill_iso8608(p, &ip, err, err_len) ? model_error(m, "%s", err) : fmi2OK;
+}
+
+static fmi2Status fill_track(ModelInstance *m, RoadProfile *p, char *err, size_t err_len)
+{
+    char *path = NULL;
+    if (track_path(m, &path) != fmi2OK) return fmi2Error;
+    int failed = road_fill_track_csv(p, path, err, err_len);
+    free(path);
+    return failed ? model_error(m, "road: track_file: %s", err) : fmi2OK;
+}
+
+static fmi2Status fill_csv(ModelInstance *m, RoadProfile *p, char *err, size_t err_len)
+{
+    const char *path = string_param(m, S_profile_file);
+    if (!path[0]) return model_error(m, "road: mode 'csv' needs profile_file (a CSV x,z_left,z_right or x,z)");
+    return road_fill_profile_csv(p, path, err, err_len) ? model_error(m, "road: profile_file: %s", err)
+                                                        : fmi2OK;
+}
+
+static fmi2Status fill_profile(ModelInstance *m, RoadProfile *p)
+{
+    char err[1024];
+    const char *mode = string_param(m, S_mode);
+    if (!strcmp(mode, "iso8608")) return fill_iso8608(m, p, err, sizeof err);
+    if (!strcmp(mode, "track")) return fill_track(m, p, err, sizeof err);
+    if (!strcmp(mode, "csv")) return fill_csv(m, p, err, sizeof err);
+    return model_error(m, "road: mode = '%s', expected one of iso8608, track, csv", mode);
+}
+
+fmi2Status model_setup(ModelInstance *m)
+{
+    model_cleanup(m);
+    char err[512];
+    RoadProfile *p = road_create(m->r[R_x_start], m->r[R_length], m->r[R_dx], err, sizeof err);
+    if (!p) return model_error(m, "%s", err);
+    if (fill_profile(m, p) != fmi2OK) {
+        road_destroy(p);
+        return fmi2Error;
+    }
+    m->priv = p;
+    return model_update(m);
+}
+
+/* Height, slope and window of one wheel from its hub_x. */
+static void update_wheel(ModelInstance *m, const RoadProfile *p, int w)
+{
+    int side = WHEEL_SIDE[w];
+    double x = m->r[R_hub_x_fl + w];        /* m */
+    double window_dx = m->r[R_window_dx];   /* m */
+    m->r[R_road_z_fl + w] = road_height(p, side, x);
+    m->r[R_road_dzdx_fl + w] = road_slope(p, side, x);
+    for (int k = 0; k < WINDOW_SAMPLES; k++)
+        m->r[WINDOW_FL[k] + w] = road_height(p, side, x + (k - 3) * window_dx);
+}
+
+fmi2Status model_update(ModelInstance *m)
+{
+    const RoadProfile *p = m->priv;
+    if (!p) return model_error(m, "road: outputs asked before a successful set-up");
+    for (int w = 0; w < N_WHEELS; w++) update_wheel(m, p, w);
+    return fmi2OK;
+}
+
+fmi2Status model_step(ModelInstance *m, double h)
+{
+    (void)h; /* no state: the outputs follow the held inputs */
+    return model_update(m);
+}
+
+void model_cleanup(ModelInstance *m)
+{
+    road_destroy(m->priv);
+    m->priv = NULL;
+}

@@ -1,0 +1,142 @@
+# Road: height profile under each of the six wheels (DESIGN.md §4 "Road", data pack §2, §3).
+# Profiles for the left (fl ml rl) and right (fr mr rr) tracks are built once at set-up on a uniform
+# grid over [x_start, x_start + length]; a step is one linear interpolation per wheel.  Outside the
+# grid the road is flat (height 0, slope 0).  The road has no state.
+name: road
+description: Road height under each wheel (ISO 8608 random, obstacle test track, or CSV profile)
+model_exchange: false
+sources: [road.c, model.c]
+variables:
+  # ---- profile source ----------------------------------------------------------------------------
+  - name: mode
+    type: String
+    causality: parameter
+    start: iso8608
+    allowed: [iso8608, track, csv]
+    description: "iso8608 = ISO 8608 random profile; track = obstacle list (track_file); csv = measured profile (profile_file)"
+  # ---- grid --------------------------------------------------------------------------------------
+  - name: x_start
+    causality: parameter
+    unit: m
+    start: -10.0
+    description: Global x of the first grid point
+  - name: length
+    causality: parameter
+    unit: m
+    start: 200.0
+    description: Grid length (> 0, rounded to a whole number of dx); the ISO 8608 period
+  - name: dx
+    causality: parameter
+    unit: m
+    start: 0.01
+    description: Grid spacing (> 0)
+  - name: window_dx
+    causality: parameter
+    unit: m
+    start: 0.1
+    description: Spacing of the 7 window samples road_window_k at x + (k - 3) window_dx
+  # ---- ISO 8608 ----------------------------------------------------------------------------------
+  - name: iso_class
+    type: String
+    causality: parameter
+    start: F
+    allowed: [A, B, C, D, E, F, G, H]
+    description: "ISO 8608 class; geometric-mean G_d(0.1 cycles/m) = 4^(k+1) 1e-6 m^3, k = 1 (A) .. 8 (H) (data pack §3.1)"
+  - name: waviness
+    causality: parameter
+    unit: "1"
+    start: 2.0
+    description: PSD exponent w, G_d(n) = G_d(n0) (n/n0)^-w (> 0)
+  - name: seed
+    type: Integer
+    causality: parameter
+    start: 1
+    description: Seed of the splitmix64 generator of the random phases
+  - name: n_min
+    causality: parameter
+    unit: 1/m
+    start: 0.011
+    description: Lowest spatial frequency of the ISO band (cycles/m)
+  - name: n_max
+    causality: parameter
+    unit: 1/m
+    start: 2.83
+    description: Highest spatial frequency of the ISO band (cycles/m), below 1/(2 dx)
+  - name: track_width
+    causality: parameter
+    unit: m
+    start: "xt28:layout.track"
+    description: Lateral distance between the left and right tracks, sets the left/right coherence (data pack §3.3)
+  # ---- files -------------------------------------------------------------------------------------
+  - name: track_file
+    type: String
+    causality: parameter
+    start: ""
+    description: "mode track: CSV position,side,height,length,shape; empty = resources/skogforsk_track_estimate.csv; relative paths from the working directory"
+  - name: profile_file
+    type: String
+    causality: parameter
+    start: ""
+    description: "mode csv: CSV x,z_left,z_right (or x,z for both tracks), x strictly increasing; relative paths from the working directory"
+  # ---- inputs ------------------------------------------------------------------------------------
+  - name: hub_x
+    per_wheel: true
+    causality: input
+    unit: m
+    start: 0.0
+    description: Global x of the wheel hub
+  # ---- outputs -----------------------------------------------------------------------------------
+  - name: road_z
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height under the hub (0 off the grid)
+  - name: road_dzdx
+    per_wheel: true
+    causality: output
+    unit: "1"
+    depends: [hub_x]
+    description: Road slope dz/dx under the hub (slope of the linear interpolant; times forward speed = road vertical rate)
+  - name: road_window_0
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (0 - 3) window_dx
+  - name: road_window_1
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (1 - 3) window_dx
+  - name: road_window_2
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (2 - 3) window_dx
+  - name: road_window_3
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (3 - 3) window_dx
+  - name: road_window_4
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (4 - 3) window_dx
+  - name: road_window_5
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (5 - 3) window_dx
+  - name: road_window_6
+    per_wheel: true
+    causality: output
+    unit: m
+    depends: [hub_x]
+    description: Road height at hub_x + (6 - 3) window_dx
