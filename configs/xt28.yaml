@@ -11,93 +11,94 @@
 # y to the left from the centre line, z up from the ground (ISO 8855).
 # FMU tables read these values with `start: "xt28:<path>"` (the `value` of the entry).
 
-layout:
-  axle_x_front:  {value: 0.0,   unit: m, source: "data pack §1.1 (front axle is the origin)"}
-  axle_x_middle: {value: -3.70, unit: m, source: "data pack §1.1 (lengthToMidOfForwarder_m)"}
-  axle_x_rear:   {value: -6.05, unit: m, source: "data pack §1.1 (lengthOfForwarder_m)"}
-  track:         {value: 2.35,  unit: m, source: "data pack §1.1 (widthOfForwarder_m)"}
+vehicle:
+  layout:
+    axle_x_front:  {value: 0.0,   unit: m, source: "data pack §1.1 (front axle is the origin)"}
+    axle_x_middle: {value: -3.70, unit: m, source: "data pack §1.1 (lengthToMidOfForwarder_m)"}
+    axle_x_rear:   {value: -6.05, unit: m, source: "data pack §1.1 (lengthOfForwarder_m)"}
+    track:         {value: 2.35,  unit: m, source: "data pack §1.1 (widthOfForwarder_m)"}
 
-arm:
-  # Pendulum arm: pivot on the chassis, wheel hub at the free end, hydraulic cylinder between a
-  # chassis mount and an eye on the arm. l(alpha)^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha).
-  length:        {value: 1.008,   unit: m,   source: "data pack §1.1 (l1, pivot to wheel centre)"}
-  eye_distance:  {value: 1.2098,  unit: m,   source: "data pack §1.1 (fit to thesis T2: a)"}
-  mount_distance: {value: 0.4794, unit: m,   source: "data pack §1.1 (fit to thesis T2: b)"}
-  mount_angle:   {value: 0.9271188987, unit: rad, source: "data pack §1.1 (fit to thesis T2: gamma0 = 53.12 deg)"}
-  mean_angle:    {value: -0.1069886831472524, unit: rad, source: "thesis T2 (-6.13 deg, actuator 1.049 m)"}
-  # +1: the wheel is ahead of its pivot (leading arm); -1: behind it (trailing arm).
-  direction_front:  {value: 1.0,  unit: "1", source: estimate}
-  direction_middle: {value: -1.0, unit: "1", source: estimate}
-  direction_rear:   {value: -1.0, unit: "1", source: estimate}
-  mass:          {value: 452.0,   unit: kg,  source: "thesis A (pendulum arms 2712 kg / 6)"}
-  cm_distance:   {value: 0.504,   unit: m,   source: "estimate (mid-arm)"}
-  # Arm's own inertia about its centre of mass, arm frame (along the arm, lateral, normal).
-  inertia_along:   {value: 10.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
-  inertia_lateral: {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
-  inertia_normal:  {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
-  cylinder_bore_area: {value: 0.00785, unit: m2, source: "data pack §1.1 (100 mm bore)"}
-  stroke_min:    {value: 0.820,   unit: m,   source: "thesis T2"}
-  stroke_max:    {value: 1.320,   unit: m,   source: "thesis T2"}
-  # Chassis underside below the arm pivot, chosen so that the clearance at the mean arm angle is the
-  # thesis' 712 mm with the wheel at design_hub_height: 0.695 - 1.008 sin(-6.13 deg) - 0.712.
-  underside_below_pivot: {value: 0.0906, unit: m, source: "computed (thesis T2 clearance 712 mm)"}
+  arm:
+    # Pendulum arm: pivot on the chassis, wheel hub at the free end, hydraulic cylinder between a
+    # chassis mount and an eye on the arm. l(alpha)^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha).
+    length:        {value: 1.008,   unit: m,   source: "data pack §1.1 (l1, pivot to wheel centre)"}
+    eye_distance:  {value: 1.2098,  unit: m,   source: "data pack §1.1 (fit to thesis T2: a)"}
+    mount_distance: {value: 0.4794, unit: m,   source: "data pack §1.1 (fit to thesis T2: b)"}
+    mount_angle:   {value: 0.9271188987, unit: rad, source: "data pack §1.1 (fit to thesis T2: gamma0 = 53.12 deg)"}
+    mean_angle:    {value: -0.1069886831472524, unit: rad, source: "thesis T2 (-6.13 deg, actuator 1.049 m)"}
+    # +1: the wheel is ahead of its pivot (leading arm); -1: behind it (trailing arm).
+    direction_front:  {value: 1.0,  unit: "1", source: estimate}
+    direction_middle: {value: -1.0, unit: "1", source: estimate}
+    direction_rear:   {value: -1.0, unit: "1", source: estimate}
+    mass:          {value: 452.0,   unit: kg,  source: "thesis A (pendulum arms 2712 kg / 6)"}
+    cm_distance:   {value: 0.504,   unit: m,   source: "estimate (mid-arm)"}
+    # Arm's own inertia about its centre of mass, arm frame (along the arm, lateral, normal).
+    inertia_along:   {value: 10.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
+    inertia_lateral: {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
+    inertia_normal:  {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
+    cylinder_bore_area: {value: 0.00785, unit: m2, source: "data pack §1.1 (100 mm bore)"}
+    stroke_min:    {value: 0.820,   unit: m,   source: "thesis T2"}
+    stroke_max:    {value: 1.320,   unit: m,   source: "thesis T2"}
+    # Chassis underside below the arm pivot, chosen so that the clearance at the mean arm angle is the
+    # thesis' 712 mm with the wheel at design_hub_height: 0.695 - 1.008 sin(-6.13 deg) - 0.712.
+    underside_below_pivot: {value: 0.0906, unit: m, source: "computed (thesis T2 clearance 712 mm)"}
 
-wheel:
-  # Rim and tire ride on the arm's hub; their spin is free (not a degree of freedom of the body).
-  mass:             {value: 717.71, unit: kg,    source: "thesis A (rim 350 kg) + thesis B (tire 367.71 kg)"}
-  inertia_diameter: {value: 131.9,  unit: kg.m2, source: "thesis B (tire Ixx 103.897) + estimate (rim 28)"}
+  wheel:
+    # Rim and tire ride on the arm's hub; their spin is free (not a degree of freedom of the body).
+    mass:             {value: 717.71, unit: kg,    source: "thesis A (rim 350 kg) + thesis B (tire 367.71 kg)"}
+    inertia_diameter: {value: 131.9,  unit: kg.m2, source: "thesis B (tire Ixx 103.897) + estimate (rim 28)"}
 
-tire:
-  stiffness:        {value: 1597437.0, unit: N/m,   source: "thesis B (1597.437 N/mm)"}
-  damping:          {value: 159743.7,  unit: N.s/m, source: "thesis §4.1.4 (c = 0.1 k in SI)"}
-  unloaded_radius:  {value: 0.72486,   unit: m,     source: "thesis B (724.86 mm)"}
-  design_hub_height: {value: 0.695,    unit: m,     source: "computed (unloaded radius - 29.7 mm, the mean static deflection)"}
+  tire:
+    stiffness:        {value: 1597437.0, unit: N/m,   source: "thesis B (1597.437 N/mm)"}
+    damping:          {value: 159743.7,  unit: N.s/m, source: "thesis §4.1.4 (c = 0.1 k in SI)"}
+    unloaded_radius:  {value: 0.72486,   unit: m,     source: "thesis B (724.86 mm)"}
+    design_hub_height: {value: 0.695,    unit: m,     source: "computed (unloaded radius - 29.7 mm, the mean static deflection)"}
 
-chassis:
-  # Sprung body = all of thesis Table 4 except arms and rims, plus 10 t of logs. Its centre of mass
-  # and inertia come from the component build-up below (point masses with box inertias).
-  mass:  {value: 21989.999, unit: kg,    source: "computed (sum of sprung_components; thesis A)"}
-  cm_x:  {value: -3.4672,   unit: m,     source: "computed (sprung_components)"}
-  cm_z:  {value: 1.8094,    unit: m,     source: "computed (sprung_components)"}
-  Ixx:   {value: 16570.0,   unit: kg.m2, source: "computed (sprung_components)"}
-  Iyy:   {value: 114508.0,  unit: kg.m2, source: "computed (sprung_components)"}
-  Izz:   {value: 110606.0,  unit: kg.m2, source: "computed (sprung_components)"}
-  Ixz:   {value: 9025.6,    unit: kg.m2, source: "computed (sprung_components; product of inertia -sum m dx dz)"}
+  chassis:
+    # Sprung body = all of thesis Table 4 except arms and rims, plus 10 t of logs. Its centre of mass
+    # and inertia come from the component build-up below (point masses with box inertias).
+    mass:  {value: 21989.999, unit: kg,    source: "computed (sum of sprung_components; thesis A)"}
+    cm_x:  {value: -3.4672,   unit: m,     source: "computed (sprung_components)"}
+    cm_z:  {value: 1.8094,    unit: m,     source: "computed (sprung_components)"}
+    Ixx:   {value: 16570.0,   unit: kg.m2, source: "computed (sprung_components)"}
+    Iyy:   {value: 114508.0,  unit: kg.m2, source: "computed (sprung_components)"}
+    Izz:   {value: 110606.0,  unit: kg.m2, source: "computed (sprung_components)"}
+    Ixz:   {value: 9025.6,    unit: kg.m2, source: "computed (sprung_components; product of inertia -sum m dx dz)"}
 
-# Component build-up of the sprung mass. Masses: thesis Appendix A ("weight + distributed" column);
-# positions (x, z of the component's centre in the design pose) and box sizes: estimates.
-sprung_components:
-  - {name: front_chassis,  mass: 2543.333, x: -0.5, z: 1.0, box: [3.0, 1.2, 0.6], source: "thesis A; position estimate"}
-  - {name: middle_chassis, mass: 2700.333, x: -3.2, z: 1.0, box: [3.0, 1.2, 0.6], source: "thesis A; position estimate"}
-  - {name: rear_chassis,   mass: 1178.333, x: -5.6, z: 1.0, box: [2.5, 1.2, 0.5], source: "thesis A; position estimate"}
-  - {name: cabin,          mass: 1728.0,   x: -0.6, z: 2.3, box: [1.8, 1.6, 1.8], source: "thesis A; position estimate"}
-  - {name: cage,           mass: 1000.0,   x: -5.0, z: 1.9, box: [4.5, 2.6, 1.5], source: "thesis A; position estimate"}
-  - {name: crane,          mass: 2000.0,   x: -2.6, z: 2.2, box: [1.0, 1.0, 2.5], source: "thesis A; position estimate"}
-  - {name: engine,         mass: 840.0,    x: 0.6,  z: 1.3, box: [1.2, 0.9, 0.8], source: "thesis A; position estimate"}
-  - {name: logs,           mass: 10000.0,  x: -4.9, z: 2.2, box: [4.5, 2.3, 1.4], source: "thesis A (payload); position estimate"}
+  # Component build-up of the sprung mass. Masses: thesis Appendix A ("weight + distributed" column);
+  # positions (x, z of the component's centre in the design pose) and box sizes: estimates.
+  sprung_components:
+    - {name: front_chassis,  mass: 2543.333, x: -0.5, z: 1.0, box: [3.0, 1.2, 0.6], source: "thesis A; position estimate"}
+    - {name: middle_chassis, mass: 2700.333, x: -3.2, z: 1.0, box: [3.0, 1.2, 0.6], source: "thesis A; position estimate"}
+    - {name: rear_chassis,   mass: 1178.333, x: -5.6, z: 1.0, box: [2.5, 1.2, 0.5], source: "thesis A; position estimate"}
+    - {name: cabin,          mass: 1728.0,   x: -0.6, z: 2.3, box: [1.8, 1.6, 1.8], source: "thesis A; position estimate"}
+    - {name: cage,           mass: 1000.0,   x: -5.0, z: 1.9, box: [4.5, 2.6, 1.5], source: "thesis A; position estimate"}
+    - {name: crane,          mass: 2000.0,   x: -2.6, z: 2.2, box: [1.0, 1.0, 2.5], source: "thesis A; position estimate"}
+    - {name: engine,         mass: 840.0,    x: 0.6,  z: 1.3, box: [1.2, 0.9, 0.8], source: "thesis A; position estimate"}
+    - {name: logs,           mass: 10000.0,  x: -4.9, z: 2.2, box: [4.5, 2.3, 1.4], source: "thesis A (payload); position estimate"}
 
-seat:
-  # Operator seat on the front frame (data pack §1.4: 0-0.7 m behind the front axle, 2.3-2.8 m high).
-  x: {value: -0.4, unit: m, source: estimate}
-  y: {value: 0.0,  unit: m, source: estimate}
-  z: {value: 2.5,  unit: m, source: estimate}
+  seat:
+    # Operator seat on the front frame (data pack §1.4: 0-0.7 m behind the front axle, 2.3-2.8 m high).
+    x: {value: -0.4, unit: m, source: estimate}
+    y: {value: 0.0,  unit: m, source: estimate}
+    z: {value: 2.5,  unit: m, source: estimate}
 
-drive:
-  # Straight travel at constant speed. The hydrostatic drive is modelled as a speed servo: a
-  # longitudinal force -c (v_x - v) shared by the six hubs along the chassis x axis.
-  speed_iso:    {value: 1.6667,   unit: m/s,   source: "issue 3 (6 km/h on ISO 8608 terrain)"}
-  speed_track:  {value: 1.0,      unit: m/s,   source: "estimate (data pack §2: tracks driven at 1-2 m/s)"}
-  servo_damping: {value: 300000.0, unit: N.s/m, source: "estimate (29 t over 0.1 s)"}
+  drive:
+    # Straight travel at constant speed. The hydrostatic drive is modelled as a speed servo: a
+    # longitudinal force -c (v_x - v) shared by the six hubs along the chassis x axis.
+    speed_iso:    {value: 1.6667,   unit: m/s,   source: "issue 3 (6 km/h on ISO 8608 terrain)"}
+    speed_track:  {value: 1.0,      unit: m/s,   source: "estimate (data pack §2: tracks driven at 1-2 m/s)"}
+    servo_damping: {value: 300000.0, unit: N.s/m, source: "estimate (29 t over 0.1 s)"}
 
-environment:
-  gravity: {value: 9.81, unit: m/s2, source: "standard gravity (rounded)"}
+  environment:
+    gravity: {value: 9.81, unit: m/s2, source: "standard gravity (rounded)"}
 
-suspension_passive:
-  # Quarter-vehicle spring and damper per axle (vertical sense at the wheel), a starting point for the
-  # optimizer: body frequency about 1.2 Hz on the mean sprung mass per wheel (3665 kg), damping ratio 0.3.
-  k_front:  {value: 200000.0, unit: N/m,   source: estimate}
-  k_middle: {value: 200000.0, unit: N/m,   source: estimate}
-  k_rear:   {value: 200000.0, unit: N/m,   source: estimate}
-  c_front:  {value: 16000.0,  unit: N.s/m, source: estimate}
-  c_middle: {value: 16000.0,  unit: N.s/m, source: estimate}
-  c_rear:   {value: 16000.0,  unit: N.s/m, source: estimate}
+  suspension_passive:
+    # Quarter-vehicle spring and damper per axle (vertical sense at the wheel), a starting point for the
+    # optimizer: body frequency about 1.2 Hz on the mean sprung mass per wheel (3665 kg), damping ratio 0.3.
+    k_front:  {value: 200000.0, unit: N/m,   source: estimate}
+    k_middle: {value: 200000.0, unit: N/m,   source: estimate}
+    k_rear:   {value: 200000.0, unit: N/m,   source: estimate}
+    c_front:  {value: 16000.0,  unit: N.s/m, source: estimate}
+    c_middle: {value: 16000.0,  unit: N.s/m, source: estimate}
+    c_rear:   {value: 16000.0,  unit: N.s/m, source: estimate}

@@ -22,6 +22,12 @@ class InputError(CosimError):
     exit_code = 2
 
 
+class SimulationError(CosimError):
+    """A simulation failed on valid input: an FMU error, a NaN, a signal out of its limits."""
+
+    exit_code = 1
+
+
 class BuildError(CosimError):
     """An FMU failed to build although its inputs were valid (compiler error, I/O)."""
 

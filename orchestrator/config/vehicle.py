@@ -1,4 +1,4 @@
-"""The vehicle data file (`configs/xt28.yaml`) and references into it.
+"""The vehicle data (`vehicle:` in `configs/xt28.yaml`) and references into it.
 
 FMU variable tables take their default values from the vehicle file with references such as
 ``"xt28:tire.stiffness"``, so a number such as the tire stiffness is written once.
@@ -37,8 +37,12 @@ def vehicle_file() -> Path:
 
 
 def load_vehicle(path: Path | None = None) -> dict[str, Any]:
-    """The parsed vehicle data (each leaf value is a mapping with value, unit and source)."""
-    return _load((path or vehicle_file()).resolve())
+    """The `vehicle:` section of the vehicle file (each leaf a mapping with value, unit and source)."""
+    path = (path or vehicle_file()).resolve()
+    data = _load(path)
+    if not isinstance(data.get("vehicle"), dict):
+        raise InputError(f"{path}: expected a 'vehicle:' mapping holding the vehicle data")
+    return data["vehicle"]
 
 
 def is_reference(value: object) -> bool:

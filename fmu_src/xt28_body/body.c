@@ -1,0 +1,878 @@
+/*
+ * XT28 vehicle body: mechanics (see body.h for frames, state and conventions).
+ *
+ * Generalized speeds u = (v global, omega chassis, alpha_dot x6).  For every body b with mass m,
+ * CoM r (chassis components, relative to the chassis CoM) and inertia I (chassis components):
+ *   v_b     = Jv u,      Jv = [R^T | -skew(r) | dr/dalpha in column 6+i]
+ *   omega_b = Jw u,      Jw = [0   | I3       | (0, -s_i, 0) in column 6+i]
+ *   M  = sum m Jv^T Jv + Jw^T I Jw
+ *   Q  = sum Jv^T m (g - a_bias) - Jw^T (I alpha_bias + omega_b x I omega_b) + sum Jhub^T F_hub
+ *        + F_act dl/dalpha on alpha_i
+ * with a_bias = w x (w x r) + 2 w x (dr alpha_dot) + d2r alpha_dot^2 and
+ * alpha_bias = w x (-s_i alpha_dot y) (the accelerations at du/dt = 0).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include "body.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define NW BODY_NWHEEL
+#define NDOF BODY_NDOF
+#define NBODY (1 + NW)
+/* Index of the first generalized speed in the state vector. */
+#define U0 NDOF
+/* Compact Jacobian: 6 chassis columns plus the body's own arm column. */
+#define NCOL 7
+
+/** Axle of wheel w (0 front, 1 middle, 2 rear) and its side (+1 left, -1 right). */
+static int wheel_axle(int w) { return w / 2; }
+static double wheel_side(int w) { return (w % 2 == 0) ? 1.0 : -1.0; }
+
+struct BodyModel {
+    double param[BP_COUNT];
+    double chassis_mass;             /* kg */
+    double chassis_inertia[3][3];    /* about the chassis CoM, chassis axes, kg.m2 */
+    double unit_mass;                /* arm + wheel, kg */
+    double unit_cm_distance;         /* pivot to the unit's CoM along the arm, m */
+    double unit_inertia_arm[3];      /* about the unit CoM in the arm frame (d, y, d x y), kg.m2 */
+    double total_mass;               /* kg */
+    double arm_length;               /* pivot to hub, m */
+    double arm_direction[NW];        /* +1 leading arm, -1 trailing arm */
+    double pivot[NW][3];             /* chassis-CoM-relative, chassis axes, m */
+    double unit_point[NW][3];        /* design x/y of the wheel at pivot height, m */
+    double seat[3];                  /* seat point, chassis-CoM-relative, m */
+    double gravity;                  /* m/s2 */
+    int arms_locked;
+    double state0[BODY_NSTATE];      /* initial state */
+    double rest_state[BODY_NSTATE];  /* static equilibrium (u = speed along X only) */
+    double tire_fz_static[NW];       /* N */
+    double act_force_static[NW];     /* N */
+    double seat_force_static[3];     /* seat specific force at rest, chassis axes, m/s2 */
+};
+
+/* Parameter names for error messages (read-only table, not state). */
+static const char *const param_names[BP_COUNT] = {
+    "chassis_mass", "chassis_cm_x", "chassis_cm_z", "chassis_Ixx", "chassis_Iyy",
+    "chassis_Izz", "chassis_Ixz", "axle_x_front", "axle_x_middle", "axle_x_rear", "track",
+    "arm_length", "arm_eye_distance", "arm_mount_distance", "arm_mount_angle", "arm_mean_angle",
+    "arm_direction_front", "arm_direction_middle", "arm_direction_rear", "arm_mass",
+    "arm_cm_distance", "arm_inertia_along", "arm_inertia_lateral", "arm_inertia_normal",
+    "wheel_mass", "wheel_inertia_diameter", "underside_below_pivot", "design_hub_height",
+    "tire_k_static", "tire_r0", "seat_x", "seat_y", "seat_z", "speed", "drive_damping",
+    "gravity", "arm_angle_init", "init_roll_rate", "init_pitch_rate", "init_yaw_rate",
+    "init_vz", "init_arm_rate", "arms_locked",
+};
+
+/* ------------------------------------------------------------------ small vector algebra */
+
+static void cross(const double a[3], const double b[3], double out[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x; out[1] = y; out[2] = z;
+}
+
+static double dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void mat_vec(const double A[3][3], const double x[3], double out[3])
+{
+    for (int i = 0; i < 3; i++) out[i] = A[i][0] * x[0] + A[i][1] * x[1] + A[i][2] * x[2];
+}
+
+/** out = A^T x */
+static void mat_t_vec(const double A[3][3], const double x[3], double out[3])
+{
+    for (int i = 0; i < 3; i++) out[i] = A[0][i] * x[0] + A[1][i] * x[1] + A[2][i] * x[2];
+}
+
+/** R = Rz(yaw) Ry(pitch) Rx(roll): chassis components -> global components. */
+static void rotation_zyx(double yaw, double pitch, double roll, double R[3][3])
+{
+    double cy = cos(yaw), sy = sin(yaw), cp = cos(pitch), sp = sin(pitch);
+    double cr = cos(roll), sr = sin(roll);
+    R[0][0] = cy * cp; R[0][1] = cy * sp * sr - sy * cr; R[0][2] = cy * sp * cr + sy * sr;
+    R[1][0] = sy * cp; R[1][1] = sy * sp * sr + cy * cr; R[1][2] = sy * sp * cr - cy * sr;
+    R[2][0] = -sp;     R[2][1] = cp * sr;                R[2][2] = cp * cr;
+}
+
+/* ------------------------------------------------------------------ arm geometry */
+
+/** Arm direction d(alpha) = (s cos a, 0, sin a) and its first and second alpha-derivatives. */
+static void arm_direction(double s, double alpha, double d[3], double dd[3], double ddd[3])
+{
+    double c = cos(alpha), sn = sin(alpha);
+    d[0] = s * c;      d[1] = 0.0; d[2] = sn;
+    dd[0] = -s * sn;   dd[1] = 0.0; dd[2] = c;
+    ddd[0] = -s * c;   ddd[1] = 0.0; ddd[2] = -sn;
+}
+
+/** Actuator length l (m) and dl/dalpha (m/rad): l^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha). */
+static void actuator_length(const double *p, double alpha, double *length, double *dlength)
+{
+    double a = p[BP_ARM_EYE_DISTANCE], b = p[BP_ARM_MOUNT_DISTANCE];
+    double gamma = p[BP_ARM_MOUNT_ANGLE] - alpha;
+    double l2 = a * a + b * b - 2.0 * a * b * cos(gamma);
+    double l = sqrt(l2 > 0.0 ? l2 : 0.0);
+    *length = l;
+    *dlength = (l > 0.0) ? -a * b * sin(gamma) / l : 0.0;
+}
+
+void body_actuator_length(const BodyModel *model, double alpha, double *length,
+                          double *dlength_dalpha)
+{
+    actuator_length(model->param, alpha, length, dlength_dalpha);
+}
+
+/** Hub position (chassis-CoM-relative, chassis axes) and its alpha-derivatives. */
+static void hub_position(const BodyModel *m, int w, double alpha, double r[3], double dr[3],
+                         double ddr[3])
+{
+    double d[3], dd[3], ddd[3];
+    arm_direction(m->arm_direction[w], alpha, d, dd, ddd);
+    for (int k = 0; k < 3; k++) {
+        r[k] = m->pivot[w][k] + m->arm_length * d[k];
+        dr[k] = m->arm_length * dd[k];
+        ddr[k] = m->arm_length * ddd[k];
+    }
+}
+
+/* ------------------------------------------------------------------ bodies and Jacobians */
+
+/** One rigid body at the current configuration (chassis axes, relative to the chassis CoM). */
+typedef struct {
+    double mass;            /* kg */
+    double r[3];            /* CoM position, m */
+    double dr[3];           /* dr/dalpha, m/rad (0 for the chassis) */
+    double ddr[3];          /* d2r/dalpha2, m/rad2 */
+    double inertia[3][3];   /* about the CoM, kg.m2 */
+    double rel_rate_y;      /* relative angular velocity = rel_rate_y * alpha_dot about y */
+    int arm;                /* wheel index of its arm, -1 for the chassis */
+} BodyPose;
+
+/** Chassis quantities shared by every body in one evaluation. */
+typedef struct {
+    double R[3][3];      /* chassis -> global */
+    double omega[3];     /* chassis angular velocity, chassis axes, rad/s */
+    double vel_c[3];     /* chassis CoM velocity, chassis axes, m/s */
+    double grav_c[3];    /* gravitational acceleration, chassis axes, m/s2 */
+} ChassisState;
+
+static void chassis_state(const BodyModel *m, const double *state, ChassisState *cs)
+{
+    const double g_global[3] = {0.0, 0.0, -m->gravity};
+    rotation_zyx(state[3], state[4], state[5], cs->R);
+    memcpy(cs->omega, state + U0 + 3, sizeof cs->omega);
+    mat_t_vec(cs->R, state + U0, cs->vel_c);
+    mat_t_vec(cs->R, g_global, cs->grav_c);
+}
+
+static void chassis_pose(const BodyModel *m, BodyPose *b)
+{
+    memset(b, 0, sizeof *b);
+    b->mass = m->chassis_mass;
+    memcpy(b->inertia, m->chassis_inertia, sizeof b->inertia);
+    b->arm = -1;
+}
+
+/** Arm unit w (arm + wheel as one rigid body) at arm angle alpha. */
+static void arm_unit_pose(const BodyModel *m, int w, double alpha, BodyPose *b)
+{
+    double d[3], dd[3], ddd[3], n[3];
+    const double y[3] = {0.0, 1.0, 0.0};
+    double s = m->arm_direction[w];
+    arm_direction(s, alpha, d, dd, ddd);
+    cross(d, y, n);
+    b->mass = m->unit_mass;
+    for (int k = 0; k < 3; k++) {
+        b->r[k] = m->pivot[w][k] + m->unit_cm_distance * d[k];
+        b->dr[k] = m->unit_cm_distance * dd[k];
+        b->ddr[k] = m->unit_cm_distance * ddd[k];
+    }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            b->inertia[i][j] = m->unit_inertia_arm[0] * d[i] * d[j]
+                             + m->unit_inertia_arm[1] * y[i] * y[j]
+                             + m->unit_inertia_arm[2] * n[i] * n[j];
+    b->rel_rate_y = -s;
+    b->arm = w;
+}
+
+static void body_pose(const BodyModel *m, const double *state, int index, BodyPose *b)
+{
+    if (index == 0) chassis_pose(m, b);
+    else arm_unit_pose(m, index - 1, state[6 + index - 1], b);
+}
+
+/** Generalized-speed index of compact column j for a body/point on arm `arm` (-1: none). */
+static int column_dof(int j, int arm) { return (j < 6) ? j : 6 + arm; }
+static int column_count(int arm) { return (arm < 0) ? 6 : NCOL; }
+
+/** Velocity Jacobian (chassis axes) of a point at r with dr/dalpha on arm `arm`. */
+static void linear_jacobian(const double R[3][3], const double r[3], const double dr[3],
+                            int arm, double J[3][NCOL])
+{
+    memset(J, 0, sizeof(double) * 3 * NCOL);
+    for (int k = 0; k < 3; k++)
+        for (int j = 0; j < 3; j++) J[k][j] = R[j][k];       /* R^T */
+    J[0][4] = r[2];  J[0][5] = -r[1];                        /* -skew(r) */
+    J[1][3] = -r[2]; J[1][5] = r[0];
+    J[2][3] = r[1];  J[2][4] = -r[0];
+    if (arm >= 0)
+        for (int k = 0; k < 3; k++) J[k][6] = dr[k];
+}
+
+/** Arm rate of the body's own arm (0 for the chassis). */
+static double own_arm_rate(const double *state, int arm)
+{
+    return (arm < 0) ? 0.0 : state[U0 + 6 + arm];
+}
+
+/** Body CoM velocity and angular velocity, chassis axes. */
+static void body_velocity(const ChassisState *cs, const BodyPose *b, const double *state,
+                          double v[3], double w[3])
+{
+    double rate = own_arm_rate(state, b->arm);
+    cross(cs->omega, b->r, v);
+    for (int k = 0; k < 3; k++) v[k] += cs->vel_c[k] + b->dr[k] * rate;
+    memcpy(w, cs->omega, sizeof(double) * 3);
+    w[1] += b->rel_rate_y * rate;
+}
+
+/* ------------------------------------------------------------------ assembly */
+
+/** Adds m Jv^T Jv (upper triangle and mirror) to M. */
+static void add_linear_inertia(const BodyPose *b, const double Jv[3][NCOL], double M[NDOF][NDOF])
+{
+    int ncol = column_count(b->arm);
+    for (int j = 0; j < ncol; j++) {
+        int dj = column_dof(j, b->arm);
+        for (int l = j; l < ncol; l++) {
+            int dl = column_dof(l, b->arm);
+            double sum = b->mass * (Jv[0][j] * Jv[0][l] + Jv[1][j] * Jv[1][l] + Jv[2][j] * Jv[2][l]);
+            M[dj][dl] += sum;
+            if (dl != dj) M[dl][dj] += sum;
+        }
+    }
+}
+
+/** Adds Jw^T I Jw to M, with Jw = [0 | I3 | (0, rel, 0)]. */
+static void add_rotational_inertia(const BodyPose *b, double M[NDOF][NDOF])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) M[3 + i][3 + j] += b->inertia[i][j];
+    if (b->arm >= 0) {
+        int da = 6 + b->arm;
+        double rel = b->rel_rate_y;
+        for (int k = 0; k < 3; k++) {
+            M[3 + k][da] += rel * b->inertia[k][1];
+            M[da][3 + k] += rel * b->inertia[1][k];
+        }
+        M[da][da] += rel * rel * b->inertia[1][1];
+    }
+}
+
+/** Adds body b's inertia to M and its inertial and gravity forces to Q. */
+static void add_body(const ChassisState *cs, const BodyPose *b, const double *state,
+                     double M[NDOF][NDOF], double Q[NDOF])
+{
+    double Jv[3][NCOL];
+    double rate = own_arm_rate(state, b->arm);
+    double v_rel[3], wxr[3], a_bias[3], cor[3], w_b[3], v_b[3], Iw[3], gyro[3];
+    double alpha_bias[3], rel_w[3] = {0.0, b->rel_rate_y * rate, 0.0};
+    double force[3], torque[3];
+    int ncol = column_count(b->arm);
+
+    linear_jacobian(cs->R, b->r, b->dr, b->arm, Jv);
+    for (int k = 0; k < 3; k++) v_rel[k] = b->dr[k] * rate;
+    cross(cs->omega, b->r, wxr);
+    cross(cs->omega, wxr, a_bias);
+    cross(cs->omega, v_rel, cor);
+    for (int k = 0; k < 3; k++) a_bias[k] += 2.0 * cor[k] + b->ddr[k] * rate * rate;
+    cross(cs->omega, rel_w, alpha_bias);
+    body_velocity(cs, b, state, v_b, w_b);
+    mat_vec(b->inertia, w_b, Iw);
+    cross(w_b, Iw, gyro);
+    mat_vec(b->inertia, alpha_bias, torque);
+    for (int k = 0; k < 3; k++) {
+        force[k] = b->mass * (cs->grav_c[k] - a_bias[k]);
+        torque[k] = -(torque[k] + gyro[k]);
+    }
+    for (int j = 0; j < ncol; j++)
+        Q[column_dof(j, b->arm)] += Jv[0][j] * force[0] + Jv[1][j] * force[1] + Jv[2][j] * force[2];
+    for (int k = 0; k < 3; k++) Q[3 + k] += torque[k];
+    if (b->arm >= 0) Q[6 + b->arm] += b->rel_rate_y * torque[1];
+    add_linear_inertia(b, Jv, M);
+    add_rotational_inertia(b, M);
+}
+
+/** Adds the generalized force Jhub^T F of a force F (chassis axes) applied at hub w:
+ *  R F on the translation, r x F on the rotation, dr/dalpha . F on the arm. */
+static void add_hub_force(const BodyModel *m, const ChassisState *cs, const double *state,
+                          int w, const double F[3], double Q[NDOF])
+{
+    double r[3], dr[3], ddr[3], F_global[3], moment[3];
+    hub_position(m, w, state[6 + w], r, dr, ddr);
+    mat_vec(cs->R, F, F_global);
+    cross(r, F, moment);
+    for (int k = 0; k < 3; k++) {
+        Q[k] += F_global[k];
+        Q[3 + k] += moment[k];
+    }
+    Q[6 + w] += dot(dr, F);
+}
+
+/** Tire, drive and actuator forces. */
+static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const double *state,
+                               const double *inputs, double Q[NDOF])
+{
+    const double *p = m->param;
+    double drive = -p[BP_DRIVE_DAMPING] * (state[U0] - p[BP_SPEED]) / NW;   /* N per hub */
+    for (int w = 0; w < NW; w++) {
+        const double tire_global[3] = {inputs[NW + w], inputs[2 * NW + w], inputs[3 * NW + w]};
+        double F[3], length, dlength;
+        mat_t_vec(cs->R, tire_global, F);
+        F[0] += drive;
+        add_hub_force(m, cs, state, w, F, Q);
+        actuator_length(p, state[6 + w], &length, &dlength);
+        Q[6 + w] += inputs[w] * dlength;
+    }
+}
+
+/** M(q) and Q(q, u, inputs). */
+static void assemble(const BodyModel *m, const double *state, const double *inputs,
+                     ChassisState *cs, double M[NDOF][NDOF], double Q[NDOF])
+{
+    memset(M, 0, sizeof(double) * NDOF * NDOF);
+    memset(Q, 0, sizeof(double) * NDOF);
+    chassis_state(m, state, cs);
+    for (int i = 0; i < NBODY; i++) {
+        BodyPose b;
+        body_pose(m, state, i, &b);
+        add_body(cs, &b, state, M, Q);
+    }
+    add_applied_forces(m, cs, state, inputs, Q);
+}
+
+/** Replaces the arm rows/columns by the identity and their forces by 0 (arms locked). */
+static void lock_arms(double M[NDOF][NDOF], double Q[NDOF])
+{
+    for (int i = 6; i < NDOF; i++) {
+        for (int j = 0; j < NDOF; j++) M[i][j] = M[j][i] = 0.0;
+        M[i][i] = 1.0;
+        Q[i] = 0.0;
+    }
+}
+
+/** Solves M x = b in place (b becomes x) by Cholesky; M is overwritten.  -1 if not SPD. */
+static int cholesky_solve(double M[NDOF][NDOF], double b[NDOF])
+{
+    for (int j = 0; j < NDOF; j++) {
+        double diag = M[j][j];
+        for (int k = 0; k < j; k++) diag -= M[j][k] * M[j][k];
+        if (!(diag > 0.0)) return -1;
+        M[j][j] = sqrt(diag);
+        for (int i = j + 1; i < NDOF; i++) {
+            double sum = M[i][j];
+            for (int k = 0; k < j; k++) sum -= M[i][k] * M[j][k];
+            M[i][j] = sum / M[j][j];
+        }
+    }
+    for (int i = 0; i < NDOF; i++) {
+        for (int k = 0; k < i; k++) b[i] -= M[i][k] * b[k];
+        b[i] /= M[i][i];
+    }
+    for (int i = NDOF - 1; i >= 0; i--) {
+        for (int k = i + 1; k < NDOF; k++) b[i] -= M[k][i] * b[k];
+        b[i] /= M[i][i];
+    }
+    return 0;
+}
+
+/** Euler-angle rates (yaw, pitch, roll) from the chassis angular velocity (ZYX inverse). */
+static void euler_rates(double pitch, double roll, const double w[3], double rates[3])
+{
+    double cr = cos(roll), sr = sin(roll);
+    double yz = w[1] * sr + w[2] * cr;
+    rates[0] = yz / cos(pitch);
+    rates[1] = w[1] * cr - w[2] * sr;
+    rates[2] = w[0] + yz * tan(pitch);
+}
+
+/* ------------------------------------------------------------------ accelerations */
+
+/** Acceleration (chassis axes) of a chassis-fixed point r, from the chassis accelerations. */
+static void chassis_point_acceleration(const ChassisState *cs, const double acc_c[3],
+                                       const double wdot[3], const double r[3], double a[3])
+{
+    double t1[3], wxr[3], t2[3];
+    cross(wdot, r, t1);
+    cross(cs->omega, r, wxr);
+    cross(cs->omega, wxr, t2);
+    for (int k = 0; k < 3; k++) a[k] = acc_c[k] + t1[k] + t2[k];
+}
+
+/** Seat specific force (chassis axes) and hub vertical accelerations (global) into accel. */
+static void accelerations(const BodyModel *m, const ChassisState *cs, const double *state,
+                          const double *du, double *accel)
+{
+    double acc_c[3], seat_a[3];
+    mat_t_vec(cs->R, du, acc_c);
+    chassis_point_acceleration(cs, acc_c, du + 3, m->seat, seat_a);
+    for (int k = 0; k < 3; k++) accel[k] = seat_a[k] - cs->grav_c[k];
+    for (int w = 0; w < NW; w++) {
+        double r[3], dr[3], ddr[3], a[3], cor[3], v_rel[3], a_global[3];
+        double rate = state[U0 + 6 + w];
+        hub_position(m, w, state[6 + w], r, dr, ddr);
+        chassis_point_acceleration(cs, acc_c, du + 3, r, a);
+        for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
+        cross(cs->omega, v_rel, cor);
+        for (int k = 0; k < 3; k++)
+            a[k] += 2.0 * cor[k] + ddr[k] * rate * rate + dr[k] * du[6 + w];
+        mat_vec(cs->R, a, a_global);
+        accel[3 + w] = a_global[2];
+    }
+}
+
+/* ------------------------------------------------------------------ derivatives, RK4 */
+
+int body_derivatives(const BodyModel *m, const double *state, const double *inputs,
+                     double *dstate, double *accel)
+{
+    double M[NDOF][NDOF], Q[NDOF];
+    ChassisState cs;
+    assemble(m, state, inputs, &cs, M, Q);
+    if (m->arms_locked) lock_arms(M, Q);
+    if (cholesky_solve(M, Q) != 0) return -1;
+    memcpy(dstate, state + U0, sizeof(double) * 3);
+    euler_rates(state[4], state[5], state + U0 + 3, dstate + 3);
+    for (int w = 0; w < NW; w++) dstate[6 + w] = m->arms_locked ? 0.0 : state[U0 + 6 + w];
+    memcpy(dstate + U0, Q, sizeof(double) * NDOF);
+    if (accel) accelerations(m, &cs, state, Q, accel);
+    return 0;
+}
+
+/** One classic RK4 step of size h. */
+static int rk4_substep(const BodyModel *m, double *x, const double *inputs, double h)
+{
+    double k1[BODY_NSTATE], k2[BODY_NSTATE], k3[BODY_NSTATE], k4[BODY_NSTATE];
+    double tmp[BODY_NSTATE];
+    int i, err = body_derivatives(m, x, inputs, k1, NULL);
+    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
+    err |= body_derivatives(m, tmp, inputs, k2, NULL);
+    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k2[i];
+    err |= body_derivatives(m, tmp, inputs, k3, NULL);
+    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + h * k3[i];
+    err |= body_derivatives(m, tmp, inputs, k4, NULL);
+    for (i = 0; i < BODY_NSTATE; i++)
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    return err ? -1 : 0;
+}
+
+int body_rk4_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub,
+                  double *accel)
+{
+    double dstate[BODY_NSTATE];
+    if (nsub < 1) nsub = 1;
+    for (int i = 0; i < nsub; i++)
+        if (rk4_substep(m, state, inputs, h / nsub) != 0) return -1;
+    if (accel) return body_derivatives(m, state, inputs, dstate, accel);
+    return 0;
+}
+
+void body_mass_matrix(const BodyModel *m, const double *state, double *mass_matrix)
+{
+    double M[NDOF][NDOF], Q[NDOF], inputs[BODY_NINPUT] = {0};
+    ChassisState cs;
+    assemble(m, state, inputs, &cs, M, Q);
+    memcpy(mass_matrix, M, sizeof M);
+}
+
+/* ------------------------------------------------------------------ outputs */
+
+/** Energy (J) and angular momentum about the system CoM (global axes, kg.m2/s). */
+static void energy_and_momentum(const BodyModel *m, const ChassisState *cs,
+                                const double *state, double *energy, double H[3])
+{
+    BodyPose b[NBODY];
+    double v[NBODY][3], w[NBODY][3], r_sys[3] = {0}, H_c[3] = {0};
+    *energy = 0.0;
+    for (int i = 0; i < NBODY; i++) {
+        double Iw[3], r_g[3];
+        body_pose(m, state, i, &b[i]);
+        body_velocity(cs, &b[i], state, v[i], w[i]);
+        mat_vec(b[i].inertia, w[i], Iw);
+        mat_vec(cs->R, b[i].r, r_g);
+        *energy += 0.5 * b[i].mass * dot(v[i], v[i]) + 0.5 * dot(w[i], Iw)
+                 + b[i].mass * m->gravity * (state[2] + r_g[2]);
+        for (int k = 0; k < 3; k++) {
+            r_sys[k] += b[i].mass * b[i].r[k] / m->total_mass;
+            H_c[k] += Iw[k];
+        }
+    }
+    for (int i = 0; i < NBODY; i++) {
+        double rel[3], h[3];
+        for (int k = 0; k < 3; k++) rel[k] = b[i].r[k] - r_sys[k];
+        cross(rel, v[i], h);
+        for (int k = 0; k < 3; k++) H_c[k] += b[i].mass * h[k];
+    }
+    mat_vec(cs->R, H_c, H);
+}
+
+/** Global position and velocity of a point at r (chassis-CoM-relative) moving with v_rel. */
+static void point_global(const ChassisState *cs, const double *state, const double r[3],
+                         const double v_rel[3], double pos[3], double vel[3])
+{
+    double r_g[3], wxr[3], v_c[3];
+    mat_vec(cs->R, r, r_g);
+    cross(cs->omega, r, wxr);
+    for (int k = 0; k < 3; k++) v_c[k] = wxr[k] + v_rel[k];
+    mat_vec(cs->R, v_c, vel);
+    for (int k = 0; k < 3; k++) {
+        pos[k] = state[k] + r_g[k];
+        vel[k] += state[U0 + k];
+    }
+}
+
+static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const double *state,
+                          int w, double *out)
+{
+    const double *p = m->param;
+    const double zero[3] = {0.0, 0.0, 0.0};
+    double r[3], dr[3], ddr[3], v_rel[3], pos[3], vel[3], length, dlength;
+    double alpha = state[6 + w], rate = state[U0 + 6 + w];
+    hub_position(m, w, alpha, r, dr, ddr);
+    for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
+    point_global(cs, state, r, v_rel, pos, vel);
+    out[BO_HUB_X + w] = pos[0];
+    out[BO_HUB_Y + w] = pos[1];
+    out[BO_HUB_Z + w] = pos[2];
+    out[BO_HUB_VX + w] = vel[0];
+    out[BO_HUB_VZ + w] = vel[2];
+    actuator_length(p, alpha, &length, &dlength);
+    out[BO_ARM_ANGLE + w] = alpha;
+    out[BO_ARM_RATE + w] = rate;
+    out[BO_ACT_LENGTH + w] = length;
+    out[BO_ACT_RATE + w] = dlength * rate;
+    point_global(cs, state, m->unit_point[w], zero, pos, vel);
+    out[BO_CHASSIS_VZ + w] = vel[2];
+    point_global(cs, state, m->pivot[w], zero, pos, vel);
+    out[BO_CLEARANCE + w] = pos[2] - p[BP_UNDERSIDE_BELOW_PIVOT];
+    out[BO_TIRE_FZ_STATIC + w] = m->tire_fz_static[w];
+    out[BO_ACT_FORCE_STATIC + w] = m->act_force_static[w];
+}
+
+void body_outputs(const BodyModel *m, const double *state, const double *accel, double *out)
+{
+    ChassisState cs;
+    double H[3];
+    chassis_state(m, state, &cs);
+    for (int k = 0; k < 3; k++)
+        out[BO_SEAT_AX + k] = accel ? accel[k] - m->seat_force_static[k] : 0.0;
+    out[BO_X_CM] = state[0];
+    out[BO_Y_CM] = state[1];
+    out[BO_Z_CM] = state[2];
+    out[BO_Z_CM_RATE] = state[U0 + 2];
+    out[BO_ROLL] = state[5];
+    out[BO_PITCH] = state[4];
+    out[BO_YAW] = state[3];
+    out[BO_ROLL_RATE] = state[U0 + 3];
+    out[BO_PITCH_RATE] = state[U0 + 4];
+    out[BO_YAW_RATE] = state[U0 + 5];
+    energy_and_momentum(m, &cs, state, &out[BO_ENERGY], H);
+    for (int k = 0; k < 3; k++) out[BO_ANGMOM_X + k] = H[k];
+    for (int w = 0; w < NW; w++) {
+        wheel_outputs(m, &cs, state, w, out);
+        out[BO_HUB_AZ + w] = accel ? accel[3 + w] : 0.0;
+    }
+}
+
+/* ------------------------------------------------------------------ setup: checks */
+
+static int fail(char *err, size_t errlen, const char *name, double value, const char *why)
+{
+    if (err && errlen) snprintf(err, errlen, "%s = %g %s", name, value, why);
+    return -1;
+}
+
+/** Range checks; 0 or -1 with the message in err. */
+static int check_params(const double *p, char *err, size_t errlen)
+{
+    static const int positive[] = {
+        BP_CHASSIS_MASS, BP_ARM_MASS, BP_WHEEL_MASS, BP_ARM_LENGTH, BP_ARM_EYE_DISTANCE,
+        BP_ARM_MOUNT_DISTANCE, BP_CHASSIS_IXX, BP_CHASSIS_IYY, BP_CHASSIS_IZZ, BP_TRACK,
+        BP_TIRE_K_STATIC, BP_TIRE_R0};
+    static const int non_negative[] = {
+        BP_ARM_INERTIA_ALONG, BP_ARM_INERTIA_LATERAL, BP_ARM_INERTIA_NORMAL,
+        BP_WHEEL_INERTIA_DIAMETER, BP_GRAVITY, BP_DRIVE_DAMPING, BP_ARM_CM_DISTANCE};
+    for (int i = 0; i < BP_COUNT; i++)
+        if (!isfinite(p[i])) return fail(err, errlen, param_names[i], p[i], "is not finite");
+    for (size_t i = 0; i < sizeof positive / sizeof positive[0]; i++)
+        if (!(p[positive[i]] > 0.0))
+            return fail(err, errlen, param_names[positive[i]], p[positive[i]], "must be > 0");
+    for (size_t i = 0; i < sizeof non_negative / sizeof non_negative[0]; i++)
+        if (!(p[non_negative[i]] >= 0.0))
+            return fail(err, errlen, param_names[non_negative[i]], p[non_negative[i]],
+                        "must be >= 0");
+    for (int i = BP_ARM_DIRECTION_FRONT; i <= BP_ARM_DIRECTION_REAR; i++)
+        if (fabs(p[i]) != 1.0) return fail(err, errlen, param_names[i], p[i], "must be +1 or -1");
+    if (p[BP_CHASSIS_IXX] * p[BP_CHASSIS_IZZ] <= p[BP_CHASSIS_IXZ] * p[BP_CHASSIS_IXZ])
+        return fail(err, errlen, "chassis_Ixz", p[BP_CHASSIS_IXZ],
+                    "makes the chassis inertia tensor not positive definite");
+    return 0;
+}
+
+/** The actuator must have a length and a non-zero lever at the initial arm angle. */
+static int check_actuator(const double *p, char *err, size_t errlen)
+{
+    double length, dlength, a = p[BP_ARM_ANGLE_INIT];
+    actuator_length(p, a, &length, &dlength);
+    if (length < 1e-6 || fabs(dlength) < 1e-6)
+        return fail(err, errlen, "arm_angle_init", a,
+                    "gives no valid actuator with arm_eye_distance, arm_mount_distance and "
+                    "arm_mount_angle (zero length or zero lever dl/dalpha)");
+    return 0;
+}
+
+/* ------------------------------------------------------------------ setup: geometry */
+
+static double axle_x(const double *p, int axle) { return p[BP_AXLE_X_FRONT + axle]; }
+
+/** Chassis-fixed points relative to the chassis CoM, from the design pose. */
+static void derive_geometry(BodyModel *m)
+{
+    const double *p = m->param;
+    double cm[3] = {p[BP_CHASSIS_CM_X], 0.0, p[BP_CHASSIS_CM_Z]};
+    const double seat[3] = {p[BP_SEAT_X], p[BP_SEAT_Y], p[BP_SEAT_Z]};
+    for (int w = 0; w < NW; w++) {
+        double d[3], dd[3], ddd[3];
+        double hub[3] = {axle_x(p, wheel_axle(w)), wheel_side(w) * p[BP_TRACK] / 2.0,
+                         p[BP_DESIGN_HUB_HEIGHT]};
+        m->arm_direction[w] = p[BP_ARM_DIRECTION_FRONT + wheel_axle(w)];
+        arm_direction(m->arm_direction[w], p[BP_ARM_MEAN_ANGLE], d, dd, ddd);
+        for (int k = 0; k < 3; k++) m->pivot[w][k] = hub[k] - p[BP_ARM_LENGTH] * d[k] - cm[k];
+        m->unit_point[w][0] = hub[0] - cm[0];
+        m->unit_point[w][1] = hub[1] - cm[1];
+        m->unit_point[w][2] = m->pivot[w][2];
+    }
+    for (int k = 0; k < 3; k++) m->seat[k] = seat[k] - cm[k];
+}
+
+/** Mass properties: chassis tensor and the combined arm + wheel unit. */
+static void derive_mass_properties(BodyModel *m)
+{
+    const double *p = m->param;
+    double ma = p[BP_ARM_MASS], mw = p[BP_WHEEL_MASS], L = p[BP_ARM_LENGTH];
+    double ca = p[BP_ARM_CM_DISTANCE], rc, offset_inertia;
+    memset(m->chassis_inertia, 0, sizeof m->chassis_inertia);
+    m->chassis_mass = p[BP_CHASSIS_MASS];
+    m->chassis_inertia[0][0] = p[BP_CHASSIS_IXX];
+    m->chassis_inertia[1][1] = p[BP_CHASSIS_IYY];
+    m->chassis_inertia[2][2] = p[BP_CHASSIS_IZZ];
+    m->chassis_inertia[0][2] = m->chassis_inertia[2][0] = p[BP_CHASSIS_IXZ];
+    m->unit_mass = ma + mw;
+    rc = (ma * ca + mw * L) / m->unit_mass;
+    m->unit_cm_distance = rc;
+    offset_inertia = ma * (ca - rc) * (ca - rc) + mw * (L - rc) * (L - rc);
+    m->unit_inertia_arm[0] = p[BP_ARM_INERTIA_ALONG] + p[BP_WHEEL_INERTIA_DIAMETER];
+    m->unit_inertia_arm[1] = p[BP_ARM_INERTIA_LATERAL] + offset_inertia;
+    m->unit_inertia_arm[2] = p[BP_ARM_INERTIA_NORMAL] + p[BP_WHEEL_INERTIA_DIAMETER]
+                           + offset_inertia;
+    m->total_mass = m->chassis_mass + NW * m->unit_mass;
+    m->arm_length = L;
+    m->gravity = p[BP_GRAVITY];
+    m->arms_locked = p[BP_ARMS_LOCKED] != 0.0;
+}
+
+/* ------------------------------------------------------------------ setup: equilibrium */
+
+/** Rest state at chassis height z, pitch and roll: CoM at its design x, yaw 0, arms at
+ *  arm_angle_init, moving at `speed` along X (so the drive force is zero). */
+static void rest_state(const BodyModel *m, const double x[3], double *state)
+{
+    const double *p = m->param;
+    memset(state, 0, sizeof(double) * BODY_NSTATE);
+    state[0] = p[BP_CHASSIS_CM_X];
+    state[2] = x[0];
+    state[4] = x[1];
+    state[5] = x[2];
+    for (int w = 0; w < NW; w++) state[6 + w] = p[BP_ARM_ANGLE_INIT];
+    state[U0] = p[BP_SPEED];
+}
+
+/** Linear-spring tire loads W_i = k (r0 - hub Z) on flat ground, into inputs' tire_fz block. */
+static void spring_tire_loads(const BodyModel *m, const double *state, double *inputs)
+{
+    double out[BO_COUNT];
+    body_outputs(m, state, NULL, out);
+    memset(inputs, 0, sizeof(double) * BODY_NINPUT);
+    for (int w = 0; w < NW; w++)
+        inputs[3 * NW + w] = m->param[BP_TIRE_K_STATIC] * (m->param[BP_TIRE_R0] - out[BO_HUB_Z + w]);
+}
+
+/** Generalized forces of the rest state with spring tires and no actuator force. */
+static void rest_forces(const BodyModel *m, const double x[3], double *state, double *inputs,
+                        double Q[NDOF])
+{
+    double M[NDOF][NDOF];
+    ChassisState cs;
+    rest_state(m, x, state);
+    spring_tire_loads(m, state, inputs);
+    assemble(m, state, inputs, &cs, M, Q);
+}
+
+/** Residual: vertical force and the chassis roll/pitch moments over the machine's weight. */
+static void equilibrium_residual(const BodyModel *m, const double x[3], double res[3])
+{
+    double state[BODY_NSTATE], inputs[BODY_NINPUT], Q[NDOF];
+    double scale = m->total_mass * (m->gravity > 1.0 ? m->gravity : 1.0);   /* N */
+    rest_forces(m, x, state, inputs, Q);
+    for (int k = 0; k < 3; k++) res[k] = Q[2 + k] / scale;
+}
+
+/** Solves the 3 x 3 system A dx = b by Gaussian elimination with partial pivoting. */
+static int solve3(double A[3][3], double b[3], double dx[3])
+{
+    for (int c = 0; c < 3; c++) {
+        int piv = c;
+        for (int r = c + 1; r < 3; r++) if (fabs(A[r][c]) > fabs(A[piv][c])) piv = r;
+        if (fabs(A[piv][c]) < 1e-300) return -1;
+        for (int k = 0; k < 3; k++) { double t = A[c][k]; A[c][k] = A[piv][k]; A[piv][k] = t; }
+        { double t = b[c]; b[c] = b[piv]; b[piv] = t; }
+        for (int r = c + 1; r < 3; r++) {
+            double f = A[r][c] / A[c][c];
+            for (int k = c; k < 3; k++) A[r][k] -= f * A[c][k];
+            b[r] -= f * b[c];
+        }
+    }
+    for (int r = 2; r >= 0; r--) {
+        double s = b[r];
+        for (int k = r + 1; k < 3; k++) s -= A[r][k] * dx[k];
+        dx[r] = s / A[r][r];
+    }
+    return 0;
+}
+
+/** Newton iteration on (Z, pitch, roll) with a central-difference Jacobian. */
+static int solve_equilibrium(const BodyModel *m, double x[3])
+{
+    const double *p = m->param;
+    x[0] = p[BP_CHASSIS_CM_Z] - p[BP_ARM_LENGTH]
+         * (sin(p[BP_ARM_ANGLE_INIT]) - sin(p[BP_ARM_MEAN_ANGLE]));
+    x[1] = x[2] = 0.0;
+    for (int iter = 0; iter < 50; iter++) {
+        double res[3], J[3][3], dx[3], neg[3];
+        equilibrium_residual(m, x, res);
+        if (fabs(res[0]) + fabs(res[1]) + fabs(res[2]) < 1e-13) return 0;
+        for (int j = 0; j < 3; j++) {
+            double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]}, rp[3], rm[3];
+            const double h = 1e-6;
+            xp[j] += h; xm[j] -= h;
+            equilibrium_residual(m, xp, rp);
+            equilibrium_residual(m, xm, rm);
+            for (int i = 0; i < 3; i++) J[i][j] = (rp[i] - rm[i]) / (2.0 * h);
+        }
+        for (int i = 0; i < 3; i++) neg[i] = -res[i];
+        if (solve3(J, neg, dx) != 0) return -1;
+        for (int i = 0; i < 3; i++) x[i] += dx[i];
+        if (fabs(dx[0]) + fabs(dx[1]) + fabs(dx[2]) < 1e-15) {
+            equilibrium_residual(m, x, res);
+            return (fabs(res[0]) + fabs(res[1]) + fabs(res[2]) < 1e-11) ? 0 : -1;
+        }
+    }
+    return -1;
+}
+
+/** Equilibrium placement, static tire loads and actuator forces, seat reference, state0. */
+static int place_at_equilibrium(BodyModel *m, char *err, size_t errlen)
+{
+    const double *p = m->param;
+    double x[3], inputs[BODY_NINPUT], Q[NDOF], dstate[BODY_NSTATE], accel[BODY_NACCEL];
+    if (solve_equilibrium(m, x) != 0 || fabs(x[1]) > 1.0 || fabs(x[2]) > 1.0)
+        return fail(err, errlen, "arm_angle_init", p[BP_ARM_ANGLE_INIT],
+                    "(with the mass and tire data): static equilibrium did not converge");
+    rest_forces(m, x, m->rest_state, inputs, Q);
+    for (int w = 0; w < NW; w++) {
+        double length, dlength;
+        actuator_length(p, p[BP_ARM_ANGLE_INIT], &length, &dlength);
+        m->tire_fz_static[w] = inputs[3 * NW + w];
+        m->act_force_static[w] = -Q[6 + w] / dlength;
+        inputs[w] = m->act_force_static[w];
+    }
+    if (body_derivatives(m, m->rest_state, inputs, dstate, accel) != 0)
+        return fail(err, errlen, "chassis_mass", p[BP_CHASSIS_MASS],
+                    "gives a mass matrix that is not positive definite");
+    memcpy(m->seat_force_static, accel, sizeof m->seat_force_static);
+    memcpy(m->state0, m->rest_state, sizeof m->state0);
+    m->state0[U0 + 2] = p[BP_INIT_VZ];
+    m->state0[U0 + 3] = p[BP_INIT_ROLL_RATE];
+    m->state0[U0 + 4] = p[BP_INIT_PITCH_RATE];
+    m->state0[U0 + 5] = p[BP_INIT_YAW_RATE];
+    for (int w = 0; w < NW; w++) m->state0[U0 + 6 + w] = m->arms_locked ? 0.0 : p[BP_INIT_ARM_RATE];
+    return 0;
+}
+
+/* ------------------------------------------------------------------ public setup API */
+
+BodyModel *body_create(const double *values, int nvalues, char *err, size_t errlen)
+{
+    BodyModel *m;
+    if (err && errlen) err[0] = '\0';
+    if (nvalues != BP_COUNT) {
+        fail(err, errlen, "parameter count", nvalues, "does not match BP_COUNT");
+        return NULL;
+    }
+    if (check_params(values, err, errlen) != 0 || check_actuator(values, err, errlen) != 0)
+        return NULL;
+    m = calloc(1, sizeof *m);
+    if (!m) {
+        fail(err, errlen, "memory", (double)sizeof *m, "bytes could not be allocated");
+        return NULL;
+    }
+    memcpy(m->param, values, sizeof m->param);
+    derive_mass_properties(m);
+    derive_geometry(m);
+    if (place_at_equilibrium(m, err, errlen) != 0) {
+        free(m);
+        return NULL;
+    }
+    return m;
+}
+
+void body_destroy(BodyModel *model) { free(model); }
+
+void body_initial_state(const BodyModel *model, double *state)
+{
+    memcpy(state, model->state0, sizeof model->state0);
+}
+
+void body_static_forces(const BodyModel *model, double *tire_fz, double *act_force)
+{
+    memcpy(tire_fz, model->tire_fz_static, sizeof model->tire_fz_static);
+    memcpy(act_force, model->act_force_static, sizeof model->act_force_static);
+}
+
+double body_benchmark_derivatives(const BodyModel *model, int n)
+{
+    double inputs[BODY_NINPUT] = {0}, dstate[BODY_NSTATE], accel[BODY_NACCEL], sink = 0.0;
+    struct timespec t0, t1;
+    for (int w = 0; w < NW; w++) {
+        inputs[w] = model->act_force_static[w];
+        inputs[3 * NW + w] = model->tire_fz_static[w];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int i = 0; i < n; i++) {
+        body_derivatives(model, model->state0, inputs, dstate, accel);
+        sink += dstate[U0 + 2];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (sink == 12345.6789) return -1.0;   /* keeps the loop from being optimized away */
+    return ((double)(t1.tv_sec - t0.tv_sec) * 1e6 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-3) / n;
+}

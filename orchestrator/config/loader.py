@@ -1,0 +1,154 @@
+"""Read a YAML run configuration: includes, `--set` overrides, and where every value came from.
+
+    include: ../xt28.yaml          # or a list; paths relative to the including file
+    components: {...}
+
+Included files are merged first, the including file on top (mappings merge key by key, anything
+else is replaced). Paths under `components.*.fmu` are made absolute relative to the file that wrote
+them. Each leaf remembers its origin file so that a schema error names the file the user must edit.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from orchestrator.errors import InputError, did_you_mean
+
+Origins = dict[tuple[str, ...], str]
+
+
+@dataclass
+class LoadedConfig:
+    """The merged configuration as plain data, plus the origin of every key path."""
+
+    data: dict[str, Any]
+    path: Path
+    origins: Origins = field(default_factory=dict)
+
+    def origin(self, key_path: tuple[str, ...]) -> str:
+        """The file (or '--set') that wrote `key_path` or its nearest written parent."""
+        for n in range(len(key_path), -1, -1):
+            if key_path[:n] in self.origins:
+                return self.origins[key_path[:n]]
+        return str(self.path)
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: configuration file not found") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read ({e.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not valid YAML: {e}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+    return data
+
+
+def _absolutize_fmu_paths(data: dict[str, Any], base: Path) -> None:
+    components = data.get("components")
+    if not isinstance(components, dict):
+        return
+    for component in components.values():
+        if isinstance(component, dict) and isinstance(component.get("fmu"), str):
+            fmu = Path(component["fmu"])
+            component["fmu"] = str(fmu if fmu.is_absolute() else (base / fmu).resolve())
+
+
+def _merge(target: dict, source: dict, origin: str, origins: Origins, prefix: tuple[str, ...] = ()) -> None:
+    for key, value in source.items():
+        key_path = prefix + (str(key),)
+        if isinstance(value, dict) and isinstance(target.get(key), dict):
+            _merge(target[key], value, origin, origins, key_path)
+        else:
+            target[key] = copy.deepcopy(value)
+            for existing in [p for p in origins if p[: len(key_path)] == key_path]:
+                del origins[existing]
+            _record(value, origin, origins, key_path)
+
+
+def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]) -> None:
+    origins[key_path] = origin
+    if isinstance(value, dict):
+        for key, child in value.items():
+            _record(child, origin, origins, key_path + (str(key),))
+
+
+def _load_file(path: Path, stack: tuple[Path, ...], origins: Origins) -> dict[str, Any]:
+    path = path.resolve()
+    if path in stack:
+        cycle = " -> ".join(str(p) for p in (*stack, path))
+        raise InputError(f"{stack[-1]}: include: cycle {cycle}")
+    data = _read_yaml(path)
+    includes = data.pop("include", [])
+    if isinstance(includes, str):
+        includes = [includes]
+    if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
+        raise InputError(f"{path}: include: expected a file name or a list of file names, found {includes!r}")
+    _absolutize_fmu_paths(data, path.parent)
+    merged: dict[str, Any] = {}
+    for include in includes:
+        included = _load_file(path.parent / include, stack + (path,), origins)
+        _merge(merged, included, str(path.parent / include), origins)
+    _merge(merged, data, str(path), origins)
+    return merged
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """'a.b.c=90000' -> (['a', 'b', 'c'], 90000); the value is read as YAML (numbers, true, lists)."""
+    if "=" not in text:
+        raise InputError(f"--set {text}: expected KEY=VALUE, e.g. components.susp.parameters.k_front=90000")
+    key, raw = text.split("=", 1)
+    keys = [k for k in key.strip().split(".")]
+    if not all(keys):
+        raise InputError(f"--set {text}: empty key in '{key}'")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        value = raw
+    return keys, value
+
+
+# Mappings under which --set may create a new key (checked later against the FMU's variables).
+_OPEN_MAPPINGS = ("parameters",)
+
+
+def apply_override(config: LoadedConfig, text: str) -> None:
+    """Apply one `--set KEY=VALUE`; an unknown key is an error suggesting the nearest one."""
+    keys, value = parse_override(text)
+    node: Any = config.data
+    for depth, key in enumerate(keys[:-1]):
+        if not isinstance(node, dict) or key not in node:
+            options = list(node) if isinstance(node, dict) else []
+            where = ".".join(keys[: depth + 1])
+            raise InputError(f"--set {text}: unknown key '{where}'{did_you_mean(key, options)}")
+        node = node[key]
+    last = keys[-1]
+    if not isinstance(node, dict):
+        raise InputError(f"--set {text}: '{'.join(keys[:-1])}' is not a mapping")
+    if last not in node and (len(keys) < 2 or keys[-2] not in _OPEN_MAPPINGS):
+        raise InputError(f"--set {text}: unknown key '{'.'.join(keys)}'{did_you_mean(last, node)}")
+    node[last] = value
+    _record(value, "--set", config.origins, tuple(keys))
+
+
+def load_config(path: Path | str, overrides: list[str] | None = None) -> LoadedConfig:
+    """Read `path` with its includes, then apply the `--set` overrides in order."""
+    path = Path(path)
+    origins: Origins = {}
+    data = _load_file(path, (), origins)
+    config = LoadedConfig(data, path.resolve(), origins)
+    for override in overrides or []:
+        apply_override(config, override)
+    return config

@@ -1,0 +1,142 @@
+"""The schema of a run configuration (pydantic), checked before any FMU is touched.
+
+Errors name the file the offending key came from, its YAML path, the bad value and what was expected,
+with the nearest valid key suggested for a misspelt one.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from orchestrator.config.loader import LoadedConfig, load_config
+from orchestrator.errors import InputError, did_you_mean
+
+ParameterValue = float | int | bool | str
+WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
+_SIGNAL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z0-9_*?\[\]()]+$")
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class Component(Strict):
+    """One FMU instance of the system."""
+
+    fmu: str = Field(description="path of the .fmu file (relative to the YAML file that names it)")
+    parameters: dict[str, ParameterValue] = Field(default_factory=dict)
+
+
+class Connection(Strict):
+    """`from: body.hub_x_*` `to: road.hub_x_*`: a `*` expands to the six wheel suffixes."""
+
+    source: str = Field(alias="from")
+    target: str = Field(alias="to")
+
+    @field_validator("source", "target")
+    @classmethod
+    def _component_dot_variable(cls, v: str) -> str:
+        if not _SIGNAL.match(v):
+            raise ValueError(f"'{v}' is not COMPONENT.VARIABLE (a '*' stands for the wheel suffix)")
+        return v
+
+
+class Experiment(Strict):
+    start: float = 0.0
+    stop: float
+    step: float = Field(gt=0.0, description="communication step, s")
+    master: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
+    extrapolation: Literal[0, 1] = Field(0, description="input extrapolation order: 0 hold, 1 linear")
+    init_iterations: int = Field(100, ge=0, description="output exchanges before the first step")
+    init_tolerance: float = Field(1e-10, gt=0.0, description="relative settle tolerance of initialization")
+    cross_check: bool = Field(False, description="fmpy-SSP-compatible start: connections at zero, no settling")
+    limits: dict[str, tuple[float, float]] = Field(
+        default_factory=dict, description="signal -> [low, high]: the run fails when a signal leaves its range")
+
+    @model_validator(mode="after")
+    def _step_fits(self) -> "Experiment":
+        if self.stop <= self.start:
+            raise ValueError(f"stop {self.stop} must be after start {self.start}")
+        if self.step > self.stop - self.start:
+            raise ValueError(f"step {self.step} is larger than the simulated time {self.stop - self.start}")
+        return self
+
+
+class Record(Strict):
+    signals: list[str] = Field(default_factory=lambda: ["*.*"])
+    decimation: int = Field(1, ge=1)
+
+
+class RunConfig(Strict):
+    description: str = ""
+    seed: int | None = Field(None, description="given to every component with a 'seed' parameter unless set there")
+    vehicle: dict[str, Any] = Field(default_factory=dict, description="vehicle data (configs/xt28.yaml)")
+    components: dict[str, Component]
+    connections: list[Connection] = Field(default_factory=list)
+    experiment: Experiment
+    record: Record = Field(default_factory=Record)
+
+    @field_validator("components")
+    @classmethod
+    def _names(cls, v: dict[str, Component]) -> dict[str, Component]:
+        for name in v:
+            if not name.isidentifier():
+                raise ValueError(f"component name '{name}' must be an identifier")
+        return v
+
+
+def expand_wheels(connection: Connection) -> list[tuple[str, str]]:
+    """One connection, or six when its ends carry `*` (the wheel suffix)."""
+    if "*" not in connection.source and "*" not in connection.target:
+        return [(connection.source, connection.target)]
+    if connection.source.count("*") != 1 or connection.target.count("*") != 1:
+        raise ValueError(f"'{connection.source}' -> '{connection.target}': use one '*' on each side")
+    return [(connection.source.replace("*", w), connection.target.replace("*", w)) for w in WHEELS]
+
+
+def _field_names(model: type[BaseModel]) -> list[str]:
+    return [f.alias or name for name, f in model.model_fields.items()]
+
+
+def _explain(error: dict, loaded: LoadedConfig) -> str:
+    loc = tuple(str(p) for p in error["loc"])
+    where = ".".join(loc)
+    origin = loaded.origin(loc)
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        parent_model = {
+            (): RunConfig, ("experiment",): Experiment, ("record",): Record,
+        }.get(loc[:-1])
+        if parent_model is None and len(loc) == 3 and loc[0] == "components":
+            parent_model = Component
+        if parent_model is None and len(loc) == 4 and loc[0] == "connections":
+            parent_model = Connection
+        options = _field_names(parent_model) if parent_model else []
+        return f"{origin}: {where}: unknown key{did_you_mean(loc[-1], options)}" + (
+            f"; expected one of {', '.join(options)}" if options else "")
+    value = error.get("input")
+    shown = "" if kind == "missing" else f" (found {value!r})"
+    return f"{origin}: {where}: {error['msg']}{shown}"
+
+
+def parse_run_config(loaded: LoadedConfig) -> RunConfig:
+    """Validate the merged data; one clear InputError (exit 2) for the first problem."""
+    try:
+        config = RunConfig.model_validate(loaded.data)
+    except ValidationError as e:
+        raise InputError(_explain(e.errors()[0], loaded)) from None
+    for k, connection in enumerate(config.connections):
+        try:
+            expand_wheels(connection)
+        except ValueError as e:
+            raise InputError(f"{loaded.origin(('connections',))}: connections.{k}: {e}") from None
+    return config
+
+
+def read_run_config(path: str, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
+    """Load, merge, override and validate a run configuration file."""
+    loaded = load_config(path, overrides)
+    return parse_run_config(loaded), loaded

@@ -1,0 +1,127 @@
+"""Unpack an FMU safely and read its model description once.
+
+An FMU is a zip archive from someone else: members with absolute paths, `..` components or
+symbolic links are refused before anything is written, and the binary for this platform must be
+there. Each FMU file is unpacked once per process (keyed by path, size and modification time).
+"""
+
+from __future__ import annotations
+
+import shutil
+import stat
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path, PurePosixPath
+
+from fmpy import read_model_description
+from fmpy.model_description import ModelDescription
+
+from orchestrator.errors import InputError
+from orchestrator.fmu.build import platform_folder, shared_library_suffix
+
+
+def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:
+    name = info.filename
+    path = PurePosixPath(name.replace("\\", "/"))
+    if path.is_absolute() or name.startswith(("/", "\\")) or (len(name) > 1 and name[1] == ":"):
+        raise InputError(f"{fmu}: archive member '{name}' has an absolute path; refusing to unpack")
+    if ".." in path.parts:
+        raise InputError(f"{fmu}: archive member '{name}' leaves the archive ('..'); refusing to unpack")
+    mode = info.external_attr >> 16
+    if stat.S_ISLNK(mode):
+        raise InputError(f"{fmu}: archive member '{name}' is a symbolic link; refusing to unpack")
+
+
+def safe_extract(fmu: Path, destination: Path) -> None:
+    """Unpack `fmu` into `destination` after checking every member."""
+    try:
+        with zipfile.ZipFile(fmu) as zf:
+            members = zf.infolist()
+            for info in members:
+                _check_member(fmu, info)
+            zf.extractall(destination)
+    except zipfile.BadZipFile:
+        raise InputError(f"{fmu}: not an FMU (not a valid zip archive)") from None
+
+
+@dataclass
+class UnpackedFmu:
+    """One FMU file, unpacked, with its model description and value references by name."""
+
+    path: Path
+    directory: Path
+
+    @cached_property
+    def description(self) -> ModelDescription:
+        try:
+            return read_model_description(str(self.directory))
+        except Exception as e:  # fmpy raises plain exceptions for a broken XML
+            raise InputError(f"{self.path}: unreadable modelDescription.xml: {e}") from None
+
+    @cached_property
+    def variables(self) -> dict:
+        return {v.name: v for v in self.description.modelVariables}
+
+    @property
+    def model_identifier(self) -> str:
+        cs = self.description.coSimulation
+        if cs is None:
+            raise InputError(f"{self.path}: offers no Co-Simulation interface")
+        return cs.modelIdentifier
+
+    @property
+    def library(self) -> Path:
+        return self.directory / "binaries" / platform_folder() / (self.model_identifier + shared_library_suffix())
+
+    def check_platform(self) -> None:
+        if not self.library.is_file():
+            binaries = self.directory / "binaries"
+            found = sorted(p.name for p in binaries.iterdir()) if binaries.is_dir() else []
+            raise InputError(
+                f"{self.path}: no binary for this platform ({platform_folder()}/"
+                f"{self.library.name}); the FMU has binaries for: {', '.join(found) or 'none'}"
+            )
+
+    def output_dependencies(self) -> dict[str, list[str] | None]:
+        """Output name -> names of the inputs it depends on directly (None: unknown, assume all)."""
+        result = {}
+        for unknown in self.description.outputs:
+            deps = unknown.dependencies
+            result[unknown.variable.name] = None if deps is None else [d.name for d in deps]
+        return result
+
+
+_cache: dict[tuple[str, int, int], UnpackedFmu] = {}
+
+
+def unpack(fmu: Path) -> UnpackedFmu:
+    """The unpacked FMU (unpacked once per process; the folder is removed at exit)."""
+    fmu = Path(fmu).resolve()
+    if not fmu.is_file():
+        raise InputError(f"{fmu}: FMU file not found (run 'cosim build' to build the project's FMUs)")
+    status = fmu.stat()
+    key = (str(fmu), status.st_size, status.st_mtime_ns)
+    if key not in _cache:
+        directory = Path(tempfile.mkdtemp(prefix=f"cosim-{fmu.stem}-"))
+        try:
+            safe_extract(fmu, directory)
+        except BaseException:
+            shutil.rmtree(directory, ignore_errors=True)
+            raise
+        unpacked = UnpackedFmu(fmu, directory)
+        unpacked.check_platform()
+        _cache[key] = unpacked
+    return _cache[key]
+
+
+def _cleanup() -> None:
+    for unpacked in _cache.values():
+        shutil.rmtree(unpacked.directory, ignore_errors=True)
+    _cache.clear()
+
+
+import atexit  # noqa: E402  (registered once, after the cache exists)
+
+atexit.register(_cleanup)
