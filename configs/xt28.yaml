@@ -102,3 +102,30 @@ vehicle:
     c_front:  {value: 16000.0,  unit: N.s/m, source: estimate}
     c_middle: {value: 16000.0,  unit: N.s/m, source: estimate}
     c_rear:   {value: 16000.0,  unit: N.s/m, source: estimate}
+
+# ---- the XT28 system: components and how they are wired (DESIGN.md §4) -------------------------
+# Run configs include this file and add the road, the experiment and what to record. Swapping a part
+# is one line, e.g. `components.susp.fmu: ../../fmus/susp_semiactive.fmu`.
+components:
+  body: {fmu: ../fmus/xt28_body.fmu}
+  susp: {fmu: ../fmus/susp_passive.fmu}
+  tire: {fmu: ../fmus/tire_point.fmu}
+  road: {fmu: ../fmus/road.fmu}
+
+connections:
+  - {from: body.hub_x_*,            to: road.hub_x_*}
+  - {from: body.hub_z_*,            to: tire.hub_z_*}
+  - {from: body.hub_vz_*,           to: tire.hub_vz_*}
+  - {from: body.hub_vx_*,           to: tire.hub_vx_*}
+  - {from: road.road_z_*,           to: tire.road_z_*}
+  - {from: road.road_dzdx_*,        to: tire.road_dzdx_*}
+  - {from: tire.tire_fz_*,          to: body.tire_fz_*}
+  - {from: body.arm_angle_*,        to: susp.arm_angle_*}
+  - {from: body.arm_rate_*,         to: susp.arm_rate_*}
+  - {from: body.act_force_static_*, to: susp.act_force_static_*}
+  - {from: susp.act_force_*,        to: body.act_force_*}
+
+record:
+  signals: [body.seat_a*, body.x_cm, body.z_cm, body.roll, body.pitch, body.roll_rate, body.pitch_rate,
+            body.arm_angle_*, body.tire_fz_static_*, tire.tire_fz_*, tire.deflection_*, road.road_z_*]
+  decimation: 1

@@ -98,6 +98,11 @@ fmi2Status model_setup(ModelInstance *m)
         road_destroy(p);
         return fmi2Error;
     }
+    if (!(m->r[R_fade_in_length] >= 0.0)) {
+        road_destroy(p);
+        return model_error(m, "road: fade_in_length = %g, expected >= 0 (m)", m->r[R_fade_in_length]);
+    }
+    road_fade_in(p, m->r[R_fade_in_start], m->r[R_fade_in_length]);
     m->priv = p;
     return model_update(m);
 }

@@ -35,6 +35,17 @@ variables:
     unit: m
     start: 0.1
     description: Spacing of the 7 window samples road_window_k at x + (k - 3) window_dx
+  - name: fade_in_start
+    causality: parameter
+    unit: m
+    start: 0.0
+    description: Global x where the profile starts to fade in (heights are 0 before it when fade_in_length > 0)
+  - name: fade_in_length
+    causality: parameter
+    unit: m
+    start: 0.0
+    min: 0.0
+    description: Length of the half-cosine fade-in of the profile (0 = no fade), so a machine rolls onto it from flat ground
   # ---- ISO 8608 ----------------------------------------------------------------------------------
   - name: iso_class
     type: String

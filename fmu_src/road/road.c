@@ -729,3 +729,13 @@ int road_fill_profile_csv(RoadProfile *p, const char *path, char *err, size_t er
     samples_free(&s);
     return status;
 }
+
+void road_fade_in(RoadProfile *p, double start, double length)
+{
+    if (!(length > 0.0)) return;
+    for (size_t j = 0; j < p->n; j++) {
+        double u = (road_grid_x(p, j) - start) / length;
+        double w = u <= 0.0 ? 0.0 : (u >= 1.0 ? 1.0 : 0.5 * (1.0 - cos(M_PI * u)));
+        for (int side = 0; side < ROAD_SIDES; side++) p->z[side][j] *= w;
+    }
+}

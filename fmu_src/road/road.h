@@ -75,6 +75,10 @@ uint64_t road_splitmix64(uint64_t *state);
 
 /* ---- files ------------------------------------------------------------------------------------ */
 
+/* Multiply both tracks by a half-cosine ramp: 0 before x = start, 1 after start + length (m).
+ * A length of 0 leaves the profile as it is. Lets a machine that starts in equilibrium on flat
+ * ground roll onto a random profile instead of appearing on it. */
+void road_fade_in(RoadProfile *p, double start, double length);
 int road_fill_track_csv(RoadProfile *p, const char *path, char *err, size_t err_len);
 int road_fill_profile_csv(RoadProfile *p, const char *path, char *err, size_t err_len);
 

@@ -4,8 +4,9 @@
     components: {...}
 
 Included files are merged first, the including file on top (mappings merge key by key, anything
-else is replaced). Paths under `components.*.fmu` are made absolute relative to the file that wrote
-them. Each leaf remembers its origin file so that a schema error names the file the user must edit.
+else is replaced). Paths under `components.*.fmu`, and String parameters written as ./x or ../x,
+are made absolute relative to the file that wrote them. Each leaf remembers its origin file, so a
+schema error names the file the user must edit.
 """
 
 from __future__ import annotations
@@ -56,14 +57,23 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def _absolutize_fmu_paths(data: dict[str, Any], base: Path) -> None:
+def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
+    """`components.*.fmu`, and String parameters written as './x' or '../x', become absolute paths
+    relative to the YAML file that wrote them (so a config works from any working directory)."""
     components = data.get("components")
     if not isinstance(components, dict):
         return
     for component in components.values():
-        if isinstance(component, dict) and isinstance(component.get("fmu"), str):
+        if not isinstance(component, dict):
+            continue
+        if isinstance(component.get("fmu"), str):
             fmu = Path(component["fmu"])
             component["fmu"] = str(fmu if fmu.is_absolute() else (base / fmu).resolve())
+        parameters = component.get("parameters")
+        if isinstance(parameters, dict):
+            for name, value in parameters.items():
+                if isinstance(value, str) and value.startswith(("./", "../")):
+                    parameters[name] = str((base / value).resolve())
 
 
 def _merge(target: dict, source: dict, origin: str, origins: Origins, prefix: tuple[str, ...] = ()) -> None:
@@ -96,7 +106,7 @@ def _load_file(path: Path, stack: tuple[Path, ...], origins: Origins) -> dict[st
         includes = [includes]
     if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
         raise InputError(f"{path}: include: expected a file name or a list of file names, found {includes!r}")
-    _absolutize_fmu_paths(data, path.parent)
+    _absolutize_paths(data, path.parent)
     merged: dict[str, Any] = {}
     for include in includes:
         included = _load_file(path.parent / include, stack + (path,), origins)
@@ -136,7 +146,7 @@ def apply_override(config: LoadedConfig, text: str) -> None:
         node = node[key]
     last = keys[-1]
     if not isinstance(node, dict):
-        raise InputError(f"--set {text}: '{'.join(keys[:-1])}' is not a mapping")
+        raise InputError(f"--set {text}: '{'.'.join(keys[:-1])}' is not a mapping")
     if last not in node and (len(keys) < 2 or keys[-2] not in _OPEN_MAPPINGS):
         raise InputError(f"--set {text}: unknown key '{'.'.join(keys)}'{did_you_mean(last, node)}")
     node[last] = value

@@ -1,0 +1,49 @@
+"""Layer 4: the fixed-step co-simulation master.
+
+`Simulator` loads a system's FMUs once and runs it as often as asked (the optimizer's path):
+each run resets the FMUs, applies parameters, initializes (settling the exchanged outputs), and
+steps with the compiled loop (`master="native"`, default) or the Python reference over fmpy
+(`master="reference"`). Both perform the same arithmetic and give identical signals.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from orchestrator.master.loaded import LoadedSystem
+from orchestrator.master.native import NativeMaster
+from orchestrator.master.reference import run_reference
+from orchestrator.master.result import RunResult
+from orchestrator.system import System
+
+__all__ = ["RunResult", "Simulator"]
+
+
+class Simulator:
+    """A loaded system, reusable across runs; close() (or use as a context manager) frees the FMUs."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        self.loaded = LoadedSystem(system)
+        self._native: NativeMaster | None = None
+
+    def run(self, parameters: dict[tuple[str, str], object] | None = None, master: str = "native",
+            progress: Callable[[int, int], bool] | None = None) -> RunResult:
+        """One run from the start time to the stop time; `parameters` override the configured ones."""
+        buffer = self.loaded.initialize(parameters)
+        if master == "reference":
+            return run_reference(self.loaded, buffer)
+        if master != "native":
+            raise ValueError(f"master must be 'native' or 'reference', not {master!r}")
+        if self._native is None:
+            self._native = NativeMaster(self.loaded)
+        return self._native.run(buffer, progress=progress)
+
+    def close(self) -> None:
+        self.loaded.close()
+
+    def __enter__(self) -> "Simulator":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,224 @@
+"""A system whose FMUs are loaded and instantiated once, then reset and run many times.
+
+The signal layout shared by both masters lives here: every output that is connected, recorded or
+limited gets a slot in one buffer; each component's inputs name the slots that feed them.
+Initialization (parameters, the settling exchange of outputs) also lives here, in Python, for both
+masters: it runs once per run, not once per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy.fmi2 import FMU2Slave
+
+from orchestrator.errors import InputError, SimulationError
+from orchestrator.fmu.callbacks import MessageLog
+from orchestrator.system import System
+
+
+@dataclass
+class ComponentLayout:
+    """Where one component's exchanged values live in the signal buffer."""
+
+    input_vrs: list[int] = field(default_factory=list)
+    input_sources: list[int] = field(default_factory=list)  # buffer slots
+    input_stale: list[int] = field(default_factory=list)  # 1 if the source steps later (GS) or Jacobi
+    output_vrs: list[int] = field(default_factory=list)
+    output_offset: int = 0
+
+
+@dataclass
+class SignalLayout:
+    slots: list[str]  # buffer slot -> 'component.variable'
+    components: list[ComponentLayout]
+    record_slots: list[int]
+    limit_slots: list[int]
+    limit_low: list[float]
+    limit_high: list[float]
+
+
+def signal_layout(system: System) -> SignalLayout:
+    """Buffer slots for connected, recorded and limited outputs, grouped per component."""
+    wanted: list[list[tuple[str, int]]] = [[] for _ in system.components]
+    seen: set[str] = set()
+
+    def want(component: int, name: str, vr: int) -> None:
+        if name not in seen:
+            seen.add(name)
+            wanted[component].append((name, vr))
+
+    for link in system.links:
+        want(link.source, link.source_name, link.source_vr)
+    for signal in system.recorded:
+        want(signal.component, signal.name, signal.vr)
+    slots: list[str] = []
+    layouts = []
+    for outputs in wanted:
+        layout = ComponentLayout(output_offset=len(slots))
+        layout.output_vrs = [vr for _, vr in outputs]
+        slots += [name for name, _ in outputs]
+        layouts.append(layout)
+    slot_of = {name: k for k, name in enumerate(slots)}
+    position = {component: rank for rank, component in enumerate(system.order)}
+    jacobi = system.config.experiment.master == "jacobi"
+    for link in system.links:
+        layout = layouts[link.target]
+        layout.input_vrs.append(link.target_vr)
+        layout.input_sources.append(slot_of[link.source_name])
+        layout.input_stale.append(int(jacobi or position[link.source] >= position[link.target]))
+    limits = list(system.limits.items())
+    return SignalLayout(
+        slots=slots,
+        components=layouts,
+        record_slots=[slot_of[s.name] for s in system.recorded],
+        limit_slots=[slot_of[name] for name, _ in limits],
+        limit_low=[float(low) for _, (low, _) in limits],
+        limit_high=[float(high) for _, (_, high) in limits],
+    )
+
+
+class LoadedSystem:
+    """The instantiated FMUs of a system. Use `initialize()` before each run; `close()` at the end."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        self.layout = signal_layout(system)
+        self.logs: list[MessageLog] = []
+        self.slaves: list[FMU2Slave] = []
+        try:
+            for component in system.components:
+                log = MessageLog()
+                slave = FMU2Slave(
+                    guid=component.fmu.description.guid,
+                    unzipDirectory=str(component.fmu.directory),
+                    modelIdentifier=component.fmu.model_identifier,
+                    instanceName=component.name,
+                )
+                slave.instantiate(callbacks=log.callbacks)
+                self.logs.append(log)
+                self.slaves.append(slave)
+        except Exception:
+            self.close()
+            raise
+        self.fresh = True  # instantiated and not yet initialized
+
+    # -- parameters and initialization ------------------------------------------------------
+
+    def _set(self, k: int, name: str, value: object) -> None:
+        component = self.system.components[k]
+        variable = component.variable(name)
+        slave = self.slaves[k]
+        vr = [variable.valueReference]
+        try:
+            if variable.type == "Real":
+                slave.setReal(vr, [float(value)])
+            elif variable.type in ("Integer", "Enumeration"):
+                slave.setInteger(vr, [int(value)])
+            elif variable.type == "Boolean":
+                slave.setBoolean(vr, [bool(value)])
+            else:
+                slave.setString(vr, [str(value)])
+        except Exception:
+            raise InputError(f"{component.name}.{name} = {value!r} refused by {component.fmu.path.name}: "
+                             f"{self.logs[k].last_error()}") from None
+
+    def _call(self, k: int, what: str, function, *args):  # noqa: ANN001, ANN202
+        try:
+            return function(*args)
+        except Exception:
+            raise SimulationError(f"{self.system.components[k].name}: {what} failed: "
+                                  f"{self.logs[k].last_error()}") from None
+
+    def reset(self) -> None:
+        """Back to the instantiated state with start values (fmi2Reset; nothing is reloaded)."""
+        if not self.fresh:
+            for k, slave in enumerate(self.slaves):
+                self._call(k, "fmi2Reset", slave.reset)
+            self.fresh = True
+
+    def initialize(self, parameters: dict[tuple[str, str], object] | None = None) -> np.ndarray:
+        """Reset if needed, apply the configured parameters (then `parameters`: (component,
+        variable) -> value), initialize, and return the signal buffer at the start time."""
+        self.reset()
+        experiment = self.system.config.experiment
+        names = [c.name for c in self.system.components]
+        extra = dict(parameters or {})
+        for (component, variable) in extra:
+            if component not in names:
+                raise InputError(f"parameter override for unknown component '{component}'")
+        for k, (component, slave) in enumerate(zip(self.system.components, self.slaves)):
+            self._call(k, "fmi2SetupExperiment", slave.setupExperiment, None, experiment.start)
+            values = dict(component.parameters)
+            values.update({v: value for (c, v), value in extra.items() if c == component.name})
+            for name, value in values.items():
+                self._set(k, name, value)
+            self._call(k, "fmi2EnterInitializationMode", slave.enterInitializationMode)
+        self.fresh = False
+        buffer = np.zeros(len(self.layout.slots))
+        if not experiment.cross_check:
+            self._settle(buffer)
+        for k, slave in enumerate(self.slaves):
+            self._call(k, "fmi2ExitInitializationMode", slave.exitInitializationMode)
+        if not experiment.cross_check:
+            self._read_outputs(buffer)
+        return buffer
+
+    def _read_outputs(self, buffer: np.ndarray) -> None:
+        for k, (slave, layout) in enumerate(zip(self.slaves, self.layout.components)):
+            if layout.output_vrs:
+                values = self._call(k, "fmi2GetReal", slave.getReal, layout.output_vrs)
+                buffer[layout.output_offset:layout.output_offset + len(values)] = values
+
+    def _settle(self, buffer: np.ndarray) -> None:
+        """Exchange outputs in Gauss–Seidel order until no exchanged value changes by more than the
+        relative tolerance (so a machine that starts in equilibrium starts with consistent inputs)."""
+        experiment = self.system.config.experiment
+        self._read_outputs(buffer)
+        for iteration in range(experiment.init_iterations):
+            before = buffer.copy()
+            for k in self.system.order:
+                layout = self.layout.components[k]
+                if layout.input_vrs:
+                    self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs,
+                               [float(buffer[s]) for s in layout.input_sources])
+                if layout.output_vrs:
+                    values = self._call(k, "fmi2GetReal", self.slaves[k].getReal, layout.output_vrs)
+                    buffer[layout.output_offset:layout.output_offset + len(values)] = values
+            change = np.abs(buffer - before)
+            scale = np.maximum(np.abs(buffer), 1.0)
+            if not np.all(np.isfinite(buffer)):
+                bad = self.layout.slots[int(np.argmax(~np.isfinite(buffer)))]
+                raise SimulationError(f"initialization: {bad} is not finite")
+            if np.all(change <= experiment.init_tolerance * scale):
+                return
+        worst = int(np.argmax(change / scale))
+        raise SimulationError(
+            f"initialization did not settle in {experiment.init_iterations} exchanges: "
+            f"{self.layout.slots[worst]} still changed by {change[worst]:.3g} "
+            f"(raise experiment.init_iterations or check the static equilibrium)")
+
+    def last_error(self, k: int) -> str:
+        return self.logs[k].last_error()
+
+    def close(self) -> None:
+        for slave in self.slaves:
+            try:
+                slave.terminate()
+            except Exception:  # an FMU in error state may refuse; it is freed all the same
+                pass
+            slave.freeInstance()
+        self.slaves = []
+
+
+def steps_of(experiment) -> tuple[int, bool]:  # noqa: ANN001
+    """Number of communication steps and whether time accumulates (cross-check: as fmpy's SSP
+    simulator does, `while time < stop: ...; time += step`)."""
+    if experiment.cross_check:
+        n, t = 0, experiment.start
+        while t < experiment.stop:
+            n += 1
+            t += experiment.step
+        return n, True
+    return int(round((experiment.stop - experiment.start) / experiment.step)), False

@@ -1,0 +1,183 @@
+/* The compiled stepping loop of the co-simulation master.
+ *
+ * One call runs the whole experiment: for every communication step, each component (in Gauss-Seidel
+ * order, or all from one snapshot for Jacobi) gets its inputs from the signal buffer, steps, and
+ * writes its outputs back into the buffer, through the FMUs' own fmi2SetReal / fmi2DoStep /
+ * fmi2GetReal function pointers. Recorded signals go into a preallocated array. The Python reference
+ * master (reference.py) performs exactly the same arithmetic, so the two agree bit for bit.
+ *
+ * Written by hand because no library runs a fixed-step FMI master loop in native code; it is small.
+ */
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#include "fmi2Functions.h"
+
+#define EXPORT __attribute__((visibility("default")))
+
+typedef int (*ProgressCallback)(long step, long n_steps);
+
+typedef struct {
+    void *component;
+    fmi2SetRealTYPE *set_real;
+    fmi2GetRealTYPE *get_real;
+    fmi2DoStepTYPE *do_step;
+    int n_inputs;
+    const fmi2ValueReference *input_vr;
+    const int *input_source;  /* buffer index feeding each input */
+    const int *input_stale;   /* 1: the source has not stepped yet in this step (extrapolate) */
+    double *input_values;     /* scratch, n_inputs */
+    int n_outputs;
+    const fmi2ValueReference *output_vr;
+    int output_offset;        /* outputs land in buffer[output_offset .. + n_outputs) */
+    double step_seconds;      /* time inside fmi2DoStep */
+    double call_seconds;      /* time inside set + step + get */
+} LoopComponent;
+
+typedef struct {
+    int n_components;
+    LoopComponent *components;
+    const int *order;
+    int jacobi;
+    int extrapolation;        /* 0 hold, 1 linear (mid-step value of the extrapolated line) */
+    int accumulate_time;      /* 1: t += h each step (as fmpy's SSP master), 0: t = start + k h */
+    double start;
+    double step;
+    long n_steps;
+    int n_buffer;
+    double *buffer;           /* current value of every exchanged or recorded output */
+    double *at_step_start;    /* buffer at the start of the current step */
+    double *at_previous_step; /* buffer at the start of the previous step */
+    int n_record;
+    const int *record_index;
+    int decimation;
+    double *record;           /* rows x n_record, row 0 = initial values */
+    double *record_time;      /* time of each recorded row */
+    int n_limits;
+    const int *limit_index;
+    const double *limit_low;
+    const double *limit_high;
+    ProgressCallback progress;
+    long progress_every;
+    /* results */
+    long steps_done;
+    long rows_written;
+    int failure;              /* 0 none, 1 FMU error, 2 NaN output, 3 limit left, 4 cancelled */
+    int failed_component;
+    int failed_signal;        /* buffer index for failures 2 and 3 */
+    int fmi_status;
+    double failure_time;
+    double loop_seconds;
+} LoopRun;
+
+enum { FAIL_NONE, FAIL_FMU, FAIL_NAN, FAIL_LIMIT, FAIL_CANCELLED };
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void record_row(LoopRun *run, double t) {
+    double *row = run->record + run->rows_written * run->n_record;
+    run->record_time[run->rows_written] = t;
+    for (int k = 0; k < run->n_record; k++) row[k] = run->buffer[run->record_index[k]];
+    run->rows_written++;
+}
+
+/* Inputs of one component from `source` (the live buffer for Gauss-Seidel, the step-start snapshot
+ * for Jacobi), linearly extrapolated where asked and the source has not stepped yet. */
+static void gather_inputs(const LoopRun *run, LoopComponent *c, const double *source, int have_history) {
+    for (int k = 0; k < c->n_inputs; k++) {
+        int s = c->input_source[k];
+        double v = source[s];
+        if (run->extrapolation && have_history && c->input_stale[k]) {
+            v = v + 0.5 * (v - run->at_previous_step[s]);
+        }
+        c->input_values[k] = v;
+    }
+}
+
+static int step_component(LoopRun *run, LoopComponent *c, double t) {
+    double t0 = now();
+    fmi2Status status = fmi2OK;
+    if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
+    if (status < fmi2Error) {
+        double t1 = now();
+        status = c->do_step(c->component, t, run->step, fmi2True);
+        c->step_seconds += now() - t1;
+    }
+    if (status < fmi2Error && c->n_outputs > 0) {
+        status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, run->buffer + c->output_offset);
+    }
+    c->call_seconds += now() - t0;
+    return (int)status;
+}
+
+static int check_signals(LoopRun *run) {
+    for (int k = 0; k < run->n_buffer; k++) {
+        if (isnan(run->buffer[k]) || isinf(run->buffer[k])) {
+            run->failed_signal = k;
+            return FAIL_NAN;
+        }
+    }
+    for (int k = 0; k < run->n_limits; k++) {
+        double v = run->buffer[run->limit_index[k]];
+        if (v < run->limit_low[k] || v > run->limit_high[k]) {
+            run->failed_signal = run->limit_index[k];
+            return FAIL_LIMIT;
+        }
+    }
+    return FAIL_NONE;
+}
+
+EXPORT int cosim_loop_run(LoopRun *run) {
+    double loop_start = now();
+    size_t bytes = (size_t)run->n_buffer * sizeof(double);
+    double t = run->start;
+    run->failure = FAIL_NONE;
+    run->steps_done = 0;
+    run->rows_written = 0;
+    record_row(run, t);
+    memcpy(run->at_step_start, run->buffer, bytes);
+    memcpy(run->at_previous_step, run->buffer, bytes);
+    for (long step = 0; step < run->n_steps; step++) {
+        if (!run->accumulate_time) t = run->start + (double)step * run->step;
+        memcpy(run->at_previous_step, run->at_step_start, bytes);
+        memcpy(run->at_step_start, run->buffer, bytes);
+        const double *source = run->jacobi ? run->at_step_start : run->buffer;
+        for (int k = 0; k < run->n_components; k++) {
+            LoopComponent *c = &run->components[run->order[k]];
+            gather_inputs(run, c, source, step > 0);
+            int status = step_component(run, c, t);
+            if (status >= fmi2Error) {
+                run->failure = FAIL_FMU;
+                run->failed_component = run->order[k];
+                run->fmi_status = status;
+                run->failure_time = t;
+                run->loop_seconds = now() - loop_start;
+                return run->failure;
+            }
+        }
+        if (run->accumulate_time) t += run->step;
+        else t = run->start + (double)(step + 1) * run->step;
+        run->steps_done = step + 1;
+        int failure = check_signals(run);
+        if ((step + 1) % run->decimation == 0 || failure) record_row(run, t);
+        if (failure) {
+            run->failure = failure;
+            run->failure_time = t;
+            break;
+        }
+        if (run->progress && run->progress_every > 0 && (step + 1) % run->progress_every == 0) {
+            if (run->progress(step + 1, run->n_steps)) {
+                run->failure = FAIL_CANCELLED;
+                run->failure_time = t;
+                break;
+            }
+        }
+    }
+    run->loop_seconds = now() - loop_start;
+    return run->failure;
+}

@@ -1,0 +1,58 @@
+"""The outcome of one co-simulation run: recorded signals, status and timings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+
+@dataclass
+class RunResult:
+    columns: list[str]  # 'component.variable'
+    time: np.ndarray  # s, one per recorded row
+    values: np.ndarray  # rows x columns
+    status: str = "ok"  # ok | failed | cancelled
+    reason: str = ""
+    failure_time: float | None = None
+    steps: int = 0
+    loop_seconds: float = 0.0  # wall time of the stepping loop
+    step_seconds: dict[str, float] = field(default_factory=dict)  # per component, inside fmi2DoStep
+    call_seconds: dict[str, float] = field(default_factory=dict)  # per component, set + step + get
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def frame(self) -> pd.DataFrame:
+        """A DataFrame with a `time` column and one column per recorded signal."""
+        frame = pd.DataFrame(self.values, columns=self.columns)
+        frame.insert(0, "time", self.time)
+        return frame
+
+    def signal(self, name: str) -> np.ndarray:
+        return self.values[:, self.columns.index(name)]
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps / self.loop_seconds if self.loop_seconds > 0 else float("nan")
+
+    @property
+    def orchestration_share(self) -> float:
+        """Share of the loop's wall time spent outside FMU calls (gathering, recording, checks)."""
+        inside = sum(self.call_seconds.values())
+        return 1.0 - inside / self.loop_seconds if self.loop_seconds > 0 else float("nan")
+
+
+def failure_reason(kind: int, component: str | None, signal: str | None, time: float, detail: str = "") -> str:
+    """The one wording of a failure, used by both masters."""
+    if kind == 1:
+        return f"{component} returned an error at t = {time:.6g} s: {detail}"
+    if kind == 2:
+        return f"{signal} is not finite at t = {time:.6g} s (the simulation diverged)"
+    if kind == 3:
+        return f"{signal} left its limits {detail} at t = {time:.6g} s"
+    if kind == 4:
+        return f"cancelled at t = {time:.6g} s"
+    return ""

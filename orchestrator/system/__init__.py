@@ -1,0 +1,10 @@
+"""Layer 3: a system of FMU components, their parameters and connections, built from a run config.
+
+Everything here is checked before an FMU is instantiated: every connection exists, runs from an
+output to an input, has equal types and units, and no input is fed twice; every parameter exists and
+lies in its declared range; the Gauss–Seidel order follows from the direct-feedthrough graph.
+"""
+
+from orchestrator.system.build import Component, Link, RecordedSignal, System, build_system
+
+__all__ = ["Component", "Link", "RecordedSignal", "System", "build_system"]

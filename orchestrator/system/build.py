@@ -1,0 +1,225 @@
+"""Build and check a `System` from a validated run configuration."""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from orchestrator.config.loader import LoadedConfig
+from orchestrator.config.schema import RunConfig, expand_wheels
+from orchestrator.errors import InputError, did_you_mean
+from orchestrator.fmu.archive import UnpackedFmu, unpack
+
+
+@dataclass
+class Component:
+    """One FMU instance: its unpacked FMU and the parameter values to apply."""
+
+    name: str
+    fmu: UnpackedFmu
+    parameters: dict[str, Any] = field(default_factory=dict)  # variable name -> checked value
+
+    def variable(self, name: str):  # noqa: ANN201 (fmpy ScalarVariable)
+        return self.fmu.variables[name]
+
+
+@dataclass(frozen=True)
+class Link:
+    """A connection source.output -> target.input (component indices and value references)."""
+
+    source: int
+    source_name: str
+    source_vr: int
+    target: int
+    target_name: str
+    target_vr: int
+
+
+@dataclass(frozen=True)
+class RecordedSignal:
+    component: int
+    name: str  # component.variable
+    vr: int
+
+
+@dataclass
+class System:
+    components: list[Component]
+    links: list[Link]
+    order: list[int]  # Gauss–Seidel order of component indices
+    recorded: list[RecordedSignal]
+    config: RunConfig
+    limits: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    def index(self, name: str) -> int:
+        return [c.name for c in self.components].index(name)
+
+
+def _origin(loaded: LoadedConfig, *keys: str) -> str:
+    return f"{loaded.origin(tuple(keys))}: {'.'.join(keys)}"
+
+
+def _check_parameter(component: Component, name: str, value: Any, where: str) -> Any:
+    variables = component.fmu.variables
+    parameters = [v.name for v in variables.values() if v.causality == "parameter"]
+    if name not in variables or variables[name].causality != "parameter":
+        raise InputError(f"{where}: {component.fmu.path.name} has no parameter '{name}'"
+                         f"{did_you_mean(name, parameters)}")
+    variable = variables[name]
+    kind = variable.type
+    if kind == "Real":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{where}: {value!r} is not a number (Real parameter, unit {variable.unit})")
+        value = float(value)
+    elif kind in ("Integer", "Enumeration"):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{where}: {value!r} is not an integer (Integer parameter)")
+    elif kind == "Boolean":
+        if not isinstance(value, bool):
+            raise InputError(f"{where}: {value!r} is not true or false (Boolean parameter)")
+    elif kind == "String":
+        if not isinstance(value, str):
+            raise InputError(f"{where}: {value!r} is not text (String parameter)")
+    if kind in ("Real", "Integer"):
+        low = float(variable.min) if variable.min is not None else None
+        high = float(variable.max) if variable.max is not None else None
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise InputError(f"{where}: {value} is outside the declared range [{low}, {high}] of {name}"
+                             + (f" ({variable.unit})" if variable.unit else ""))
+    return value
+
+
+def _components(config: RunConfig, loaded: LoadedConfig) -> list[Component]:
+    components = []
+    for name, spec in config.components.items():
+        try:
+            fmu = unpack(Path(spec.fmu))
+        except InputError as e:
+            raise InputError(f"{_origin(loaded, 'components', name, 'fmu')}: {e}") from None
+        component = Component(name, fmu)
+        for parameter, value in spec.parameters.items():
+            where = _origin(loaded, "components", name, "parameters", parameter)
+            component.parameters[parameter] = _check_parameter(component, parameter, value, where)
+        seed_variable = fmu.variables.get("seed")
+        if (config.seed is not None and seed_variable is not None and seed_variable.causality == "parameter"
+                and "seed" not in spec.parameters):
+            component.parameters["seed"] = config.seed
+        components.append(component)
+    return components
+
+
+def _endpoint(components: dict[str, int], system: list[Component], text: str, where: str, role: str):  # noqa: ANN202
+    component_name, _, variable_name = text.partition(".")
+    if component_name not in components:
+        raise InputError(f"{where}: unknown component '{component_name}'{did_you_mean(component_name, components)}; "
+                         f"components: {', '.join(components)}")
+    component = system[components[component_name]]
+    variables = component.fmu.variables
+    wanted = "output" if role == "from" else "input"
+    if variable_name not in variables:
+        candidates = [v.name for v in variables.values() if v.causality == wanted]
+        raise InputError(f"{where}: {component_name} ({component.fmu.path.name}) has no variable "
+                         f"'{variable_name}'{did_you_mean(variable_name, candidates)}")
+    variable = variables[variable_name]
+    if variable.causality != wanted:
+        raise InputError(f"{where}: {text} is an {variable.causality}, but a connection runs "
+                         f"{'from an output' if role == 'from' else 'into an input'}")
+    return components[component_name], variable
+
+
+def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[Link]:
+    index = {c.name: k for k, c in enumerate(system)}
+    links: list[Link] = []
+    fed: dict[str, str] = {}
+    for k, connection in enumerate(config.connections):
+        where = _origin(loaded, "connections", str(k))
+        for source, target in expand_wheels(connection):
+            s, source_var = _endpoint(index, system, source, f"{where} (from: {source})", "from")
+            t, target_var = _endpoint(index, system, target, f"{where} (to: {target})", "to")
+            if source_var.type != target_var.type:
+                raise InputError(f"{where}: type mismatch {source} ({source_var.type}) -> {target} ({target_var.type})")
+            if source_var.type != "Real":
+                raise InputError(f"{where}: {source} -> {target}: only Real connections are supported "
+                                 f"(found {source_var.type})")
+            if (source_var.unit or "") != (target_var.unit or ""):
+                raise InputError(f"{where}: unit mismatch {source} [{source_var.unit}] -> {target} [{target_var.unit}]")
+            if target in fed:
+                raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
+            fed[target] = source
+            links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference))
+    return links
+
+
+def feedthrough_order(system: list[Component], links: list[Link]) -> list[int]:
+    """Gauss–Seidel order: a component comes after every component whose output it reads through a
+    direct-feedthrough path; outputs that depend on no input (states) cut the cycle. Ties keep the
+    configuration's order. A cycle of direct feedthrough is an error naming it."""
+    dependencies = [c.fmu.output_dependencies() for c in system]
+    edges: dict[int, set[int]] = {k: set() for k in range(len(system))}
+    labels: dict[tuple[int, int], str] = {}
+    for link in links:
+        output = link.source_name.split(".", 1)[1]
+        deps = dependencies[link.source].get(output)
+        if deps is not None and not deps:
+            continue  # the source's value does not depend on its inputs: no ordering needed
+        if link.source == link.target:
+            raise InputError(f"direct-feedthrough cycle: {link.source_name} -> {link.target_name}")
+        edges[link.target].add(link.source)
+        labels[(link.source, link.target)] = f"{link.source_name} -> {link.target_name}"
+    order: list[int] = []
+    state: dict[int, str] = {}
+
+    def visit(node: int, path: list[int]) -> None:
+        if state.get(node) == "done":
+            return
+        if state.get(node) == "active":
+            cycle = path[path.index(node):] + [node]
+            steps = [labels[(cycle[i + 1], cycle[i])] for i in range(len(cycle) - 1)]
+            raise InputError("direct-feedthrough cycle the Gauss-Seidel order cannot break: "
+                             + "; ".join(reversed(steps)))
+        state[node] = "active"
+        for source in sorted(edges[node]):
+            visit(source, path + [node])
+        state[node] = "done"
+        order.append(node)
+
+    for node in range(len(system)):
+        visit(node, [])
+    return order
+
+
+def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[RecordedSignal]:
+    """The recorded Real outputs: the record patterns' matches, then any limit signal not among them."""
+    candidates = [
+        (k, f"{c.name}.{v.name}", v.valueReference)
+        for k, c in enumerate(system)
+        for v in c.fmu.description.modelVariables
+        if v.causality == "output" and v.type == "Real"
+    ]
+    chosen: dict[str, RecordedSignal] = {}
+    for k, pattern in enumerate(config.record.signals):
+        matches = [c for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
+        if not matches:
+            names = [c[1] for c in candidates]
+            raise InputError(f"{_origin(loaded, 'record', 'signals', str(k))}: '{pattern}' matches no Real output"
+                             f"{did_you_mean(pattern, names)}")
+        for component, name, vr in matches:
+            chosen.setdefault(name, RecordedSignal(component, name, vr))
+    by_name = {c[1]: c for c in candidates}
+    for signal in config.experiment.limits:
+        if signal not in by_name:
+            raise InputError(f"{_origin(loaded, 'experiment', 'limits', signal)}: '{signal}' is not a Real output"
+                             f"{did_you_mean(signal, by_name)}")
+        chosen.setdefault(signal, RecordedSignal(*by_name[signal]))
+    return list(chosen.values())
+
+
+def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
+    """Unpack the FMUs, check parameters, connections and recorded signals, derive the order."""
+    components = _components(config, loaded)
+    links = _links(config, loaded, components)
+    order = feedthrough_order(components, links)
+    recorded = _recorded(config, loaded, components)
+    return System(components, links, order, recorded, config, dict(config.experiment.limits))
