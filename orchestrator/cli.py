@@ -18,10 +18,13 @@ from orchestrator.errors import CosimError
 
 def _build(args: argparse.Namespace) -> int:
     from orchestrator.fmu.build import build_all
+    from orchestrator.fmu.native import compile_helper
+    from orchestrator.master.native import SOURCE as LOOP_SOURCE
 
     for result in build_all(args.names or None, force=args.force):
         state = "built" if result.rebuilt else "up to date"
         print(f"{result.name:16s} {state:10s} {result.path}")
+    print(f"{'native master':16s} {'ready':10s} {compile_helper(LOOP_SOURCE)}")
     return 0
 
 

@@ -7,21 +7,15 @@ function pointers, buffer slots) and makes one call that runs the whole experime
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
 from ctypes import POINTER, c_double, c_int, c_long, c_uint, c_void_p
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from orchestrator.errors import BuildError
-from orchestrator.fmu.build import find_compiler, shared_library_suffix
+from orchestrator.fmu.native import load_helper
 from orchestrator.master.loaded import LoadedSystem, steps_of
 from orchestrator.master.result import RunResult, failure_reason
-from orchestrator.paths import fmu_src_dir, project_root
 
 SOURCE = Path(__file__).with_name("native_loop.c")
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
@@ -83,37 +77,13 @@ class LoopRun(ctypes.Structure):
     ]
 
 
-def library_path() -> Path:
-    """Where `cosim build` puts the compiled loop (a hash of the source in the name)."""
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:12]
-    return project_root() / "build" / "native" / f"cosim_loop_{digest}{shared_library_suffix()}"
-
-
-def build_library() -> Path:
-    """Compile the loop unless this exact source is already compiled; return the library path."""
-    target = library_path()
-    if target.is_file():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".cosim_loop.", suffix=shared_library_suffix(), dir=target.parent)
-    os.close(fd)
-    command = [find_compiler(), "-O2", "-Wall", "-Wextra", "-Werror", "-fPIC", "-shared", "-fvisibility=hidden",
-               f"-I{fmu_src_dir() / 'common' / 'fmi2'}", "-o", tmp, str(SOURCE), "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
-    if result.returncode != 0:
-        Path(tmp).unlink(missing_ok=True)
-        raise BuildError(f"compiling the native master failed:\n{result.stderr.strip()}")
-    os.replace(tmp, target)
-    return target
-
-
 _library: ctypes.CDLL | None = None
 
 
 def load_library() -> ctypes.CDLL:
     global _library
     if _library is None:
-        _library = ctypes.CDLL(str(build_library()))
+        _library = load_helper(SOURCE)
         _library.cosim_loop_run.argtypes = [POINTER(LoopRun)]
         _library.cosim_loop_run.restype = c_int
     return _library
