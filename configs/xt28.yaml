@@ -129,3 +129,9 @@ record:
   signals: [body.seat_a*, body.x_cm, body.z_cm, body.roll, body.pitch, body.roll_rate, body.pitch_rate,
             body.arm_angle_*, body.tire_fz_static_*, tire.tire_fz_*, tire.deflection_*, road.road_z_*]
   decimation: 1
+
+experiment:
+  # A run fails (exit code 1) when the machine tips over or a wheel digs deep into the ground.
+  limits:
+    body.roll: [-0.7, 0.7]    # rad, about 40 deg: tipped over
+    body.pitch: [-0.7, 0.7]   # rad

@@ -2,6 +2,7 @@
 
     cosim build [NAME ...] [--force]     compile fmu_src/NAME into fmus/NAME.fmu (all by default)
     cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
+    cosim run CONFIG [--set K=V] [--out DIR]   simulate and write DIR/{timeseries.parquet,config.yaml,run.json}
 
 Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 """
@@ -45,6 +46,13 @@ def _validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from orchestrator.study.run import run_to_folder
+
+    return run_to_folder(args.config, args.set, Path(args.out) if args.out else None, force=args.force,
+                         master=args.master)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -58,6 +66,16 @@ def parser() -> argparse.ArgumentParser:
     validate = sub.add_parser("validate", help="validate FMUs with fmpy and run ten steps")
     validate.add_argument("fmus", nargs="+", help="FMU files")
     validate.set_defaults(func=_validate)
+
+    run = sub.add_parser("run", help="run a co-simulation config (or an SSP) and write a result folder")
+    run.add_argument("config", help="run config (.yaml) or System Structure Package (.ssp)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a config value, e.g. components.susp.parameters.k_front=90000")
+    run.add_argument("--out", help="result folder (default results/CONFIG_NAME)")
+    run.add_argument("--force", action="store_true", help="replace an existing result folder")
+    run.add_argument("--master", choices=("native", "reference"), default="native",
+                     help="compiled loop (default) or the Python reference master")
+    run.set_defaults(func=_run)
     return p
 
 

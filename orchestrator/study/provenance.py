@@ -1,0 +1,43 @@
+"""What makes a result reproducible later: versions, git revision, host."""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+from importlib import metadata
+
+from orchestrator import __version__
+from orchestrator.paths import project_root
+
+
+def _package_version(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def git_revision() -> dict[str, object]:
+    """The checkout's commit and whether it had uncommitted changes (None outside a checkout)."""
+    root = project_root()
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        if commit.returncode != 0:
+            return {"commit": None, "dirty": None}
+        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                                capture_output=True, text=True, timeout=10)
+        return {"commit": commit.stdout.strip(), "dirty": bool(status.stdout.strip())}
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": None, "dirty": None}
+
+
+def versions() -> dict[str, str | None]:
+    found = {"forestry-cosim": __version__, "python": sys.version.split()[0]}
+    for name in ("numpy", "scipy", "pandas", "pyarrow", "fmpy", "pydantic", "pyyaml"):
+        found[name] = _package_version(name)
+    return found
+
+
+def host() -> dict[str, str]:
+    return {"platform": platform.platform(), "machine": platform.machine(), "node": platform.node()}

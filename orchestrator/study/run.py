@@ -1,0 +1,144 @@
+"""`cosim run`: one configuration, simulated, written to a result folder.
+
+Everything that can be wrong with the input (config, FMUs, connections, parameters) is checked before
+the result folder is created, so bad input leaves nothing behind (exit code 2). A simulation that
+fails writes its partial time series and says why and when (exit code 1).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from orchestrator.config.loader import LoadedConfig
+from orchestrator.config.schema import RunConfig, read_run_config
+from orchestrator.errors import SimulationError
+from orchestrator.master import RunResult, Simulator
+from orchestrator.study.provenance import git_revision, host, versions
+from orchestrator.study.result_folder import ResultFolder
+from orchestrator.system import System, build_system
+
+PROGRESS_AFTER_SECONDS = 2.0
+
+
+@dataclass
+class PreparedRun:
+    config: RunConfig
+    loaded: LoadedConfig
+    system: System
+    source: Path
+
+
+def prepare(config_path: str | Path, overrides: list[str] | None = None) -> PreparedRun:
+    """Read, validate and build the system of a run config or SSP file (no FMU is instantiated)."""
+    path = Path(config_path)
+    if path.suffix.lower() == ".ssp":
+        from orchestrator.study.ssp import read_ssp
+
+        config, loaded = read_ssp(path, overrides)
+    else:
+        config, loaded = read_run_config(str(path), overrides)
+    return PreparedRun(config, loaded, build_system(config, loaded), path)
+
+
+class ProgressBar:
+    """A one-line progress bar on a terminal stream, shown only once a run has lasted a while."""
+
+    def __init__(self, stream: TextIO, label: str) -> None:
+        self.stream, self.label = stream, label
+        self.started = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, step: int, total: int) -> bool:
+        elapsed = time.perf_counter() - self.started
+        if elapsed < PROGRESS_AFTER_SECONDS:
+            return False
+        fraction = step / total
+        left = elapsed / fraction - elapsed if fraction > 0 else float("nan")
+        bar = "#" * int(30 * fraction)
+        self.stream.write(f"\r{self.label} [{bar:<30s}] {100 * fraction:5.1f} %  {left:5.0f} s left ")
+        self.stream.flush()
+        self.shown = True
+        return False
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+
+
+def run_record(prepared: PreparedRun, result: RunResult, wall_seconds: float, master: str) -> dict:
+    """The content of run.json."""
+    experiment = prepared.config.experiment
+    return {
+        "config": str(prepared.source.resolve()),
+        "status": result.status,
+        "reason": result.reason or None,
+        "failure_time": result.failure_time,
+        "seed": prepared.config.seed,
+        "master": master,
+        "algorithm": experiment.master,
+        "step": experiment.step,
+        "start": experiment.start,
+        "stop": experiment.stop,
+        "steps": result.steps,
+        "wall_seconds": wall_seconds,
+        "loop_seconds": result.loop_seconds,
+        "steps_per_second": result.steps_per_second,
+        "microseconds_per_step": 1e6 * result.loop_seconds / result.steps if result.steps else None,
+        "fmu_step_seconds": result.step_seconds,
+        "fmu_call_seconds": result.call_seconds,
+        "orchestration_share": result.orchestration_share,
+        "versions": versions(),
+        "git": git_revision(),
+        "host": host(),
+        "fmus": {c.name: str(c.fmu.path) for c in prepared.system.components},
+    }
+
+
+def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
+    simulated = result.time[-1] - result.time[0] if len(result.time) else 0.0
+    lines = []
+    if result.ok:
+        lines.append(f"{name}: ok, {simulated:.3f} s simulated in {wall_seconds:.2f} s "
+                     f"({result.steps_per_second:,.0f} steps/s, "
+                     f"{1e6 * result.loop_seconds / max(result.steps, 1):.1f} us per step)")
+    else:
+        lines.append(f"{name}: {result.status} after {simulated:.3f} s simulated: {result.reason}")
+    if result.loop_seconds > 0:
+        shares = ", ".join(f"{k} {100 * v / result.loop_seconds:.0f} %" for k, v in
+                           sorted(result.step_seconds.items(), key=lambda kv: -kv[1]))
+        lines.append(f"  time in fmi2DoStep: {shares}; outside FMU calls {100 * result.orchestration_share:.0f} %")
+    return lines
+
+
+def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Path | None, force: bool = False,
+                  master: str = "native", stream: TextIO = sys.stdout) -> int:
+    """Run and write DIR/{timeseries.parquet, config.yaml, run.json}; return the exit code."""
+    prepared = prepare(config_path, overrides)
+    out = out or Path("results") / Path(config_path).stem
+    folder = ResultFolder(out, overwrite=force)
+    started = time.perf_counter()
+    bar = ProgressBar(sys.stderr, Path(config_path).stem) if sys.stderr.isatty() else None
+    with Simulator(prepared.system) as simulator:
+        try:
+            result = simulator.run(master=master, progress=bar)
+        except SimulationError as e:  # failed before the first step: no time series to keep
+            result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
+                               values=np.empty((0, len(prepared.system.recorded))), status="failed",
+                               reason=str(e), failure_time=prepared.config.experiment.start)
+    if bar:
+        bar.close()
+    wall = time.perf_counter() - started
+    with folder:
+        result.frame().to_parquet(folder.file("timeseries.parquet"), index=False)
+        folder.write_yaml("config.yaml", prepared.loaded.data)
+        folder.write_json("run.json", run_record(prepared, result, wall, master))
+    for line in summary(Path(config_path).stem, result, wall):
+        print(line, file=stream)
+    print(f"  written: {out}/ (timeseries.parquet, config.yaml, run.json)", file=stream)
+    return 0 if result.ok else 1
