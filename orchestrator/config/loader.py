@@ -139,6 +139,8 @@ def apply_override(config: LoadedConfig, text: str) -> None:
     keys, value = parse_override(text)
     node: Any = config.data
     for depth, key in enumerate(keys[:-1]):
+        if isinstance(node, dict) and key not in node and key in _OPEN_MAPPINGS and depth > 0:
+            node[key] = {}
         if not isinstance(node, dict) or key not in node:
             options = list(node) if isinstance(node, dict) else []
             where = ".".join(keys[: depth + 1])

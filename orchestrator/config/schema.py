@@ -117,8 +117,11 @@ def _explain(error: dict, loaded: LoadedConfig) -> str:
         options = _field_names(parent_model) if parent_model else []
         return f"{origin}: {where}: unknown key{did_you_mean(loc[-1], options)}" + (
             f"; expected one of {', '.join(options)}" if options else "")
+    if kind == "value_error":  # a check across keys: blame the main file if it wrote any of them
+        written = [o for p, o in loaded.origins.items() if p[: len(loc)] == loc]
+        origin = str(loaded.path) if str(loaded.path) in written else origin
     value = error.get("input")
-    shown = "" if kind == "missing" else f" (found {value!r})"
+    shown = "" if kind == "missing" or isinstance(value, dict) else f" (found {value!r})"
     return f"{origin}: {where}: {error['msg']}{shown}"
 
 
