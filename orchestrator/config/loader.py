@@ -39,11 +39,12 @@ class LoadedConfig:
         return str(self.path)
 
 
-def _read_yaml(path: Path) -> dict[str, Any]:
+def read_yaml_mapping(path: Path, what: str = "configuration file") -> dict[str, Any]:
+    """A YAML file whose top level is a mapping (an empty file is {}); InputError naming the file."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputError(f"{path}: configuration file not found") from None
+        raise InputError(f"{path}: {what} not found") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read ({e.strerror})") from None
     try:
@@ -100,7 +101,7 @@ def _load_file(path: Path, stack: tuple[Path, ...], origins: Origins) -> dict[st
     if path in stack:
         cycle = " -> ".join(str(p) for p in (*stack, path))
         raise InputError(f"{stack[-1]}: include: cycle {cycle}")
-    data = _read_yaml(path)
+    data = read_yaml_mapping(path)
     includes = data.pop("include", [])
     if isinstance(includes, str):
         includes = [includes]

@@ -10,8 +10,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.paths import configs_dir
 
@@ -20,16 +19,7 @@ REFERENCE_PREFIX = "xt28:"
 
 @lru_cache(maxsize=8)
 def _load(path: Path) -> dict[str, Any]:
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise InputError(f"{path}: vehicle data file not found") from None
-    except yaml.YAMLError as e:
-        raise InputError(f"{path}: not valid YAML: {e}") from None
-    if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping at the top level")
-    return data
+    return read_yaml_mapping(path, "vehicle data file")
 
 
 def vehicle_file() -> Path:

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
+from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.config.vehicle import is_reference, resolve_reference
 from orchestrator.errors import InputError, did_you_mean
 
@@ -221,13 +221,7 @@ def _derivative_unit(unit: str) -> str:
 def load_table(folder: Path) -> ModelTable:
     """Read and check `folder/model.yaml`; raise InputError naming the file and variable on any fault."""
     path = folder / "model.yaml"
-    try:
-        with open(path, encoding="utf-8") as f:
-            raw = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise InputError(f"{path}: model table not found") from None
-    except yaml.YAMLError as e:
-        raise InputError(f"{path}: not valid YAML: {e}") from None
+    raw = read_yaml_mapping(path, "model table")
     try:
         spec = ModelSpec.model_validate(raw)
     except ValidationError as e:
