@@ -53,6 +53,14 @@ def _run(args: argparse.Namespace) -> int:
                          master=args.master)
 
 
+def _export_ssp(args: argparse.Namespace) -> int:
+    from orchestrator.study.ssp import export_ssp
+
+    out = export_ssp(args.config, args.out, args.set)
+    print(f"written: {out}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -76,6 +84,13 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--master", choices=("native", "reference"), default="native",
                      help="compiled loop (default) or the Python reference master")
     run.set_defaults(func=_run)
+
+    export = sub.add_parser("export-ssp", help="write a run config as an SSP 1.0 System Structure Package")
+    export.add_argument("config", help="run config (.yaml)")
+    export.add_argument("out", help="the .ssp file to write")
+    export.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config value before exporting")
+    export.set_defaults(func=_export_ssp)
     return p
 
 
