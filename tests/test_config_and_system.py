@@ -82,7 +82,8 @@ def test_seed_reaches_components_with_a_seed_parameter(fmus):
     "override, expected",
     [
         ("components.sups.parameters.k_front=1", "unknown key 'components.sups' (did you mean 'susp'?)"),
-        ("experiment.stpo=1", "unknown key 'experiment.stpo' (did you mean 'stop'?)"),
+        ("experiment.stpo=1", "--set: experiment.stpo: unknown key (did you mean 'stop'?)"),
+        ("recrod.decimation=2", "unknown key 'recrod' (did you mean 'record'?)"),
         ("nonsense", "expected KEY=VALUE"),
     ],
 )

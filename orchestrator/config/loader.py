@@ -131,8 +131,9 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     return keys, value
 
 
-# Mappings under which --set may create a new key (checked later against the FMU's variables).
-_OPEN_MAPPINGS = ("parameters",)
+# Mappings --set may create when the files did not write them. A new last key is always allowed:
+# the schema (or, for parameters, the FMU's variables) then says whether it exists.
+_OPEN_MAPPINGS = ("parameters", "experiment", "record", "limits")
 
 
 def apply_override(config: LoadedConfig, text: str) -> None:
@@ -140,7 +141,7 @@ def apply_override(config: LoadedConfig, text: str) -> None:
     keys, value = parse_override(text)
     node: Any = config.data
     for depth, key in enumerate(keys[:-1]):
-        if isinstance(node, dict) and key not in node and key in _OPEN_MAPPINGS and depth > 0:
+        if isinstance(node, dict) and key not in node and key in _OPEN_MAPPINGS:
             node[key] = {}
         if not isinstance(node, dict) or key not in node:
             options = list(node) if isinstance(node, dict) else []
@@ -150,8 +151,6 @@ def apply_override(config: LoadedConfig, text: str) -> None:
     last = keys[-1]
     if not isinstance(node, dict):
         raise InputError(f"--set {text}: '{'.'.join(keys[:-1])}' is not a mapping")
-    if last not in node and (len(keys) < 2 or keys[-2] not in _OPEN_MAPPINGS):
-        raise InputError(f"--set {text}: unknown key '{'.'.join(keys)}'{did_you_mean(last, node)}")
     node[last] = value
     _record(value, "--set", config.origins, tuple(keys))
 

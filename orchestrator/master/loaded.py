@@ -142,6 +142,7 @@ class LoadedSystem:
         """Reset if needed, apply the configured parameters (then `parameters`: (component,
         variable) -> value), initialize, and return the signal buffer at the start time."""
         self.reset()
+        self.fresh = False  # from here on the FMUs hold state: the next run must reset them
         experiment = self.system.config.experiment
         names = [c.name for c in self.system.components]
         extra = dict(parameters or {})
@@ -155,7 +156,6 @@ class LoadedSystem:
             for name, value in values.items():
                 self._set(k, name, value)
             self._call(k, "fmi2EnterInitializationMode", slave.enterInitializationMode)
-        self.fresh = False
         buffer = np.zeros(len(self.layout.slots))
         if not experiment.cross_check:
             self._settle(buffer)
