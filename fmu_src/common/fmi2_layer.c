@@ -105,9 +105,7 @@ static void set_start_values(ModelInstance *m) {
 
 static fmi2Status run_setup_if_needed(ModelInstance *m) {
     if (m->setup_needed) {
-        model_cleanup(m);
-        m->priv = NULL;
-        fmi2Status status = model_setup(m);
+        fmi2Status status = model_setup(m); /* it frees or reuses what a previous setup left */
         if (status >= fmi2Error) return status;
         m->setup_needed = 0;
         m->outputs_stale = 0;
@@ -336,9 +334,7 @@ FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     ModelInstance *m = (ModelInstance *)c;
     if (!m) return fmi2Error;
-    model_cleanup(m);
-    m->priv = NULL;
-    set_start_values(m);
+    set_start_values(m); /* m->priv stays: model_setup may reuse it (a cached road profile) */
     m->mode = MODE_INSTANTIATED;
     return fmi2OK;
 }

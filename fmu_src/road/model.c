@@ -3,10 +3,16 @@
  * Wheels fl, ml, rl run on the left track, fr, mr, rr on the right.  Wheels on one track see the
  * same profile; the delay between axles follows from their hub_x.  The road has no state, so
  * model_step only refreshes the outputs from the held inputs.
+ *
+ * The profile is kept across fmi2Reset while every parameter that shapes it (and the size and
+ * modification time of a profile file) is unchanged: an optimizer re-running the same terrain
+ * thousands of times pays for the profile once.
  */
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "model.h"
 #include "road.h"
@@ -88,22 +94,65 @@ static fmi2Status fill_profile(ModelInstance *m, RoadProfile *p)
     return model_error(m, "road: mode = '%s', expected one of iso8608, track, csv", mode);
 }
 
-fmi2Status model_setup(ModelInstance *m)
+typedef struct {
+    RoadProfile *profile;
+    char key[1024]; /* the parameters the profile was built from */
+} RoadData;
+
+static void file_stamp(const char *path, char *out, size_t size)
 {
-    model_cleanup(m);
+    struct stat st;
+    if (path[0] && stat(path, &st) == 0)
+        snprintf(out, size, "%lld/%lld", (long long)st.st_size, (long long)st.st_mtime);
+    else
+        snprintf(out, size, "-");
+}
+
+/* Every parameter that shapes the profile, as text. */
+static void profile_key(const ModelInstance *m, char *key, size_t size)
+{
+    char track_stamp[64], profile_stamp[64];
+    file_stamp(string_param(m, S_track_file), track_stamp, sizeof track_stamp);
+    file_stamp(string_param(m, S_profile_file), profile_stamp, sizeof profile_stamp);
+    snprintf(key, size, "%s|%.17g|%.17g|%.17g|%s|%.17g|%d|%.17g|%.17g|%.17g|%.17g|%.17g|%s@%s|%s@%s|%s",
+             string_param(m, S_mode), m->r[R_x_start], m->r[R_length], m->r[R_dx],
+             string_param(m, S_iso_class), m->r[R_waviness], m->i[I_seed], m->r[R_n_min],
+             m->r[R_n_max], m->r[R_track_width], m->r[R_fade_in_start], m->r[R_fade_in_length],
+             string_param(m, S_track_file), track_stamp, string_param(m, S_profile_file),
+             profile_stamp, m->resource_dir ? m->resource_dir : "");
+}
+
+static fmi2Status build_profile(ModelInstance *m, RoadProfile **out)
+{
     char err[512];
+    if (!(m->r[R_fade_in_length] >= 0.0))
+        return model_error(m, "road: fade_in_length = %g, expected >= 0 (m)", m->r[R_fade_in_length]);
     RoadProfile *p = road_create(m->r[R_x_start], m->r[R_length], m->r[R_dx], err, sizeof err);
     if (!p) return model_error(m, "%s", err);
     if (fill_profile(m, p) != fmi2OK) {
         road_destroy(p);
         return fmi2Error;
     }
-    if (!(m->r[R_fade_in_length] >= 0.0)) {
-        road_destroy(p);
-        return model_error(m, "road: fade_in_length = %g, expected >= 0 (m)", m->r[R_fade_in_length]);
-    }
     road_fade_in(p, m->r[R_fade_in_start], m->r[R_fade_in_length]);
-    m->priv = p;
+    *out = p;
+    return fmi2OK;
+}
+
+fmi2Status model_setup(ModelInstance *m)
+{
+    char key[sizeof ((RoadData *)0)->key];
+    profile_key(m, key, sizeof key);
+    RoadData *data = m->priv;
+    if (data && data->profile && strcmp(data->key, key) == 0) return model_update(m);
+    model_cleanup(m);
+    data = calloc(1, sizeof *data);
+    if (!data) return model_error(m, "road: out of memory");
+    if (build_profile(m, &data->profile) != fmi2OK) {
+        free(data);
+        return fmi2Error;
+    }
+    memcpy(data->key, key, sizeof key);
+    m->priv = data;
     return model_update(m);
 }
 
@@ -121,7 +170,8 @@ static void update_wheel(ModelInstance *m, const RoadProfile *p, int w)
 
 fmi2Status model_update(ModelInstance *m)
 {
-    const RoadProfile *p = m->priv;
+    const RoadData *data = m->priv;
+    const RoadProfile *p = data ? data->profile : NULL;
     if (!p) return model_error(m, "road: outputs asked before a successful set-up");
     for (int w = 0; w < N_WHEELS; w++) update_wheel(m, p, w);
     return fmi2OK;
@@ -135,6 +185,8 @@ fmi2Status model_step(ModelInstance *m, double h)
 
 void model_cleanup(ModelInstance *m)
 {
-    road_destroy(m->priv);
+    RoadData *data = m->priv;
+    if (data) road_destroy(data->profile);
+    free(data);
     m->priv = NULL;
 }
