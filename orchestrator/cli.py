@@ -2,7 +2,8 @@
 
     cosim build [NAME ...] [--force]     compile fmu_src/NAME into fmus/NAME.fmu (all by default)
     cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
-    cosim run CONFIG [--set K=V] [--out DIR]   simulate and write DIR/{timeseries.parquet,config.yaml,run.json}
+    cosim run CONFIG [--set K=V] [--out DIR]   simulate; write DIR/{timeseries.parquet,metrics.json,config.yaml,run.json}
+    cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
 
 Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 """
@@ -61,6 +62,12 @@ def _export_ssp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _metrics(args: argparse.Namespace) -> int:
+    from orchestrator.study.run import metrics_of_folder
+
+    return metrics_of_folder(Path(args.folder), args.set)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -84,6 +91,12 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--master", choices=("native", "reference"), default="native",
                      help="compiled loop (default) or the Python reference master")
     run.set_defaults(func=_run)
+
+    metrics = sub.add_parser("metrics", help="recompute DIR/metrics.json from a saved time series")
+    metrics.add_argument("folder", help="a result folder of 'cosim run'")
+    metrics.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                         help="change a criterion, e.g. metrics.skip=5 or metrics.exposure=14400")
+    metrics.set_defaults(func=_metrics)
 
     export = sub.add_parser("export-ssp", help="write a run config as an SSP 1.0 System Structure Package")
     export.add_argument("config", help="run config (.yaml)")

@@ -227,7 +227,8 @@ def test_unzip_refuses_symbolic_links(tmp_path):
 
 def test_cosim_run_writes_the_result_folder(tmp_path, fmus):
     out = tmp_path / "out"
-    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=0.5", "--out", str(out))
+    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=0.5",
+                   "--set", "metrics.enabled=false", "--out", str(out))
     assert result.returncode == 0, result.stderr
     assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "run.json", "timeseries.parquet"]
     import json
@@ -276,3 +277,18 @@ def test_existing_result_folder_is_not_overwritten_without_force(tmp_path, fmus)
     result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=0.1", "--out", str(out))
     assert result.returncode == 2 and "not empty" in result.stderr
     assert (out / "keep.txt").read_text() == "mine"
+
+
+def test_an_including_file_extends_the_connections(fmus):
+    """configs/controllers.yaml adds only its sensor connections to those of xt28.yaml."""
+    config, loaded = read_run_config(str(RUNS / "active_egh_iso_f.yaml"))
+    targets = [c.target for c in config.connections]
+    assert "road.hub_x_*" in targets and "susp.chassis_vz_*" in targets
+    assert len(targets) == len(set(targets))
+    assert loaded.origin(("connections", "0")).endswith("xt28.yaml")
+    assert loaded.origin(("connections", str(len(targets) - 1))).endswith("controllers.yaml")
+
+
+def test_set_reads_exponent_numbers_as_numbers():
+    config, _ = read_run_config(str(RUNS / "passive_iso_f.yaml"), ["components.susp.parameters.k_front=4e5"])
+    assert config.components["susp"].parameters["k_front"] == 400000.0

@@ -103,6 +103,7 @@ def test_round_trip(exported: Path) -> None:
     ssp_config, ssp_loaded = read_ssp(exported, overrides)
     assert ssp_config.experiment == yaml_config.experiment
     assert ssp_config.record == yaml_config.record
+    assert ssp_config.metrics == yaml_config.metrics
     assert ssp_config.seed == yaml_config.seed == 1
     assert ssp_config.description == yaml_config.description
     assert list(ssp_config.components) == list(yaml_config.components)
@@ -123,8 +124,9 @@ def test_round_trip(exported: Path) -> None:
 def test_cli_run_of_the_ssp_equals_the_yaml_run(exported: Path, tmp_path: Path) -> None:
     package = tmp_path / "cli.ssp"
     assert main(["export-ssp", str(PASSIVE), str(package)]) == 0
-    assert main(["run", str(package), "--out", str(tmp_path / "ssp"), "--set", "experiment.stop=1.0"]) == 0
-    assert main(["run", str(PASSIVE), "--out", str(tmp_path / "yaml"), "--set", "experiment.stop=1.0"]) == 0
+    short = ["--set", "experiment.stop=1.0", "--set", "metrics.enabled=false"]  # too short for ISO weighting
+    assert main(["run", str(package), "--out", str(tmp_path / "ssp"), *short]) == 0
+    assert main(["run", str(PASSIVE), "--out", str(tmp_path / "yaml"), *short]) == 0
     from_ssp = pd.read_parquet(tmp_path / "ssp" / "timeseries.parquet")
     from_yaml = pd.read_parquet(tmp_path / "yaml" / "timeseries.parquet")
     assert len(from_yaml) == 1001 and from_yaml.shape[1] == 40

@@ -27,3 +27,6 @@ record:
             road.road_z_fl, tire.tire_fz_fl, susp.act_force_fl]
   decimation: 1
 experiment: {start: 0.0, stop: 10.0, step: 0.001, master: gauss-seidel}
+
+# A one-corner fixture has no seat: no ISO 2631 metrics.
+metrics: {enabled: false}

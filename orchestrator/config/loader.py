@@ -3,8 +3,8 @@
     include: ../xt28.yaml          # or a list; paths relative to the including file
     components: {...}
 
-Included files are merged first, the including file on top (mappings merge key by key, anything
-else is replaced). Paths under `components.*.fmu`, and String parameters written as ./x or ../x,
+Included files are merged first, the including file on top (mappings merge key by key, the
+`connections` list is extended, anything else is replaced). Paths under `components.*.fmu`, and String parameters written as ./x or ../x,
 are made absolute relative to the file that wrote them. Each leaf remembers its origin file, so a
 schema error names the file the user must edit.
 """
@@ -12,6 +12,7 @@ schema error names the file the user must edit.
 from __future__ import annotations
 
 import copy
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -77,16 +78,30 @@ def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
                     parameters[name] = str((base / value).resolve())
 
 
-def _merge(target: dict, source: dict, origin: str, origins: Origins, prefix: tuple[str, ...] = ()) -> None:
+# Lists that an including file extends instead of replacing: a controller's wiring adds its sensor
+# connections to the machine's.
+_APPENDED_LISTS = ("connections",)
+
+
+def _merge(target: dict, source: dict, origin: str | None, origins: Origins, prefix: tuple[str, ...] = ()) -> None:
+    """Merge `source` into `target`; record `origin` for what `source` wrote (None: an included file
+    whose origins its own load recorded already)."""
     for key, value in source.items():
         key_path = prefix + (str(key),)
         if isinstance(value, dict) and isinstance(target.get(key), dict):
             _merge(target[key], value, origin, origins, key_path)
+        elif not prefix and key in _APPENDED_LISTS and isinstance(value, list) and isinstance(target.get(key), list):
+            start = len(target[key])
+            target[key] = target[key] + copy.deepcopy(value)
+            if origin is not None:
+                for k, item in enumerate(value):
+                    _record(item, origin, origins, key_path + (str(start + k),))
         else:
             target[key] = copy.deepcopy(value)
-            for existing in [p for p in origins if p[: len(key_path)] == key_path]:
-                del origins[existing]
-            _record(value, origin, origins, key_path)
+            if origin is not None:
+                for existing in [p for p in origins if p[: len(key_path)] == key_path]:
+                    del origins[existing]
+                _record(value, origin, origins, key_path)
 
 
 def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]) -> None:
@@ -111,9 +126,12 @@ def _load_file(path: Path, stack: tuple[Path, ...], origins: Origins) -> dict[st
     merged: dict[str, Any] = {}
     for include in includes:
         included = _load_file(path.parent / include, stack + (path,), origins)
-        _merge(merged, included, str(path.parent / include), origins)
+        _merge(merged, included, None, origins)
     _merge(merged, data, str(path), origins)
     return merged
+
+
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)$")
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -128,12 +146,14 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         value = yaml.safe_load(raw) if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
+    if isinstance(value, str) and _NUMBER.match(value):  # YAML 1.1 reads 4e5 as text; a user means 400000
+        value = float(value)
     return keys, value
 
 
 # Mappings --set may create when the files did not write them. A new last key is always allowed:
 # the schema (or, for parameters, the FMU's variables) then says whether it exists.
-_OPEN_MAPPINGS = ("parameters", "experiment", "record", "limits")
+_OPEN_MAPPINGS = ("parameters", "experiment", "record", "limits", "metrics", "seat")
 
 
 def apply_override(config: LoadedConfig, text: str) -> None:

@@ -70,6 +70,26 @@ class Record(Strict):
     decimation: int = Field(1, ge=1)
 
 
+class SeatSignals(Strict):
+    x: str = "body.seat_ax"
+    y: str = "body.seat_ay"
+    z: str = "body.seat_az"
+
+
+class MetricsConfig(Strict):
+    """Which recorded signals feed the evaluation criteria (ISO 2631-1, dynamic tire loads)."""
+
+    enabled: bool = Field(True, description="false: a system without a seat or tires (a test fixture), or a "
+                                            "smoke test too short for the weighting filters")
+    seat: SeatSignals = Field(default_factory=SeatSignals, description="seat accelerations, m/s2, chassis axes")
+    tire_forces: str = Field("tire.tire_fz_*", description="pattern of the vertical tire forces, N")
+    tire_static: str | None = Field(
+        None, description="pattern of the static loads (same wheel order); default: each force's first "
+                          "sample, the settled static equilibrium at the start of the run")
+    exposure: float | None = Field(None, gt=0.0, description="daily exposure, s; default: the run stands for 8 h")
+    skip: float = Field(0.0, ge=0.0, description="seconds at the start left out of every metric")
+
+
 class RunConfig(Strict):
     description: str = ""
     seed: int | None = Field(None, description="given to every component with a 'seed' parameter unless set there")
@@ -78,6 +98,7 @@ class RunConfig(Strict):
     connections: list[Connection] = Field(default_factory=list)
     experiment: Experiment
     record: Record = Field(default_factory=Record)
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
 
     @field_validator("components")
     @classmethod

@@ -7,6 +7,8 @@ fails writes its partial time series and says why and when (exit code 1).
 
 from __future__ import annotations
 
+import json
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -14,11 +16,14 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
+import pandas as pd
 
 from orchestrator.config.loader import LoadedConfig
-from orchestrator.config.schema import RunConfig, read_run_config
-from orchestrator.errors import SimulationError
+from orchestrator.config.loader import load_config
+from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
+from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RunResult, Simulator
+from orchestrator.study.evaluate import evaluate, metric_lines
 from orchestrator.study.provenance import git_revision, host, versions
 from orchestrator.study.result_folder import ResultFolder
 from orchestrator.system import System, build_system
@@ -134,11 +139,54 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
     if bar:
         bar.close()
     wall = time.perf_counter() - started
+    frame = result.frame()
+    metrics, metrics_error = None, None
+    enabled = prepared.config.metrics.enabled
+    if not enabled:
+        metrics_error = "not computed (metrics.enabled is false)"
+    elif result.ok:
+        try:
+            metrics = evaluate(frame, prepared.config.metrics)
+        except InputError as e:  # MetricError too: a criterion that cannot be computed on this run
+            metrics_error = f"cannot compute the metrics: {e}"
+    else:
+        metrics_error = f"not computed: the simulation failed ({result.reason})"
+    record = run_record(prepared, result, wall, master)
+    record["metrics_error"] = metrics_error
     with folder:
-        result.frame().to_parquet(folder.file("timeseries.parquet"), index=False)
-        folder.write_yaml("config.yaml", prepared.loaded.data)
-        folder.write_json("run.json", run_record(prepared, result, wall, master))
+        frame.to_parquet(folder.file("timeseries.parquet"), index=False)
+        folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
+        folder.write_json("run.json", record)
+        if enabled:
+            folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
     for line in summary(Path(config_path).stem, result, wall):
         print(line, file=stream)
-    print(f"  written: {out}/ (timeseries.parquet, config.yaml, run.json)", file=stream)
-    return 0 if result.ok else 1
+    for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
+        print(line, file=stream)
+    written = "timeseries.parquet, metrics.json, config.yaml, run.json" if enabled else \
+        "timeseries.parquet, config.yaml, run.json"
+    print(f"  written: {out}/ ({written})", file=stream)
+    if not result.ok:
+        return 1
+    return 0 if metrics is not None or not enabled else 2
+
+
+def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO = sys.stdout) -> int:
+    """`cosim metrics DIR`: recompute DIR/metrics.json from DIR/timeseries.parquet with the criteria in
+    DIR/config.yaml (after `--set metrics.…` overrides), without re-simulating."""
+    folder = Path(folder)
+    config_file, series = folder / "config.yaml", folder / "timeseries.parquet"
+    for needed in (config_file, series):
+        if not needed.is_file():
+            raise InputError(f"{folder}: no {needed.name} (is this a result folder of 'cosim run'?)")
+    loaded = load_config(config_file, overrides)
+    config = parse_run_config(loaded)
+    metrics = evaluate(pd.read_parquet(series), config.metrics)
+    target = folder / "metrics.json"
+    tmp = target.with_name(".metrics.json.tmp")
+    tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+    os.replace(tmp, target)
+    for line in metric_lines(metrics):
+        print(line, file=stream)
+    print(f"  written: {target}", file=stream)
+    return 0

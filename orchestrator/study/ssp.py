@@ -239,6 +239,7 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
             "limits": {k: [float(lo), float(hi)] for k, (lo, hi) in experiment.limits.items()},
         },
         "record": {"signals": list(config.record.signals), "decimation": config.record.decimation},
+        "metrics": config.metrics.model_dump(mode="json"),
     })
 
     ssv = ET.Element(_q(SSV_NS, "ParameterSet"), {"version": "1.0", "name": "parameters"})
@@ -519,8 +520,11 @@ def ssp_data(path: Path) -> dict[str, Any]:
                                   "master": "gauss-seidel", "extrapolation": 0, "init_iterations": 100,
                                   "init_tolerance": 1e-10, "cross_check": False, "limits": {}}
     record: dict[str, Any] = {"signals": sources or ["*.*"], "decimation": 1}
-    data: dict[str, Any] = {"description": system.get("description", ""), "seed": None}
+    # a package made elsewhere says nothing of seat signals: no ISO 2631 metrics unless asked for
+    data: dict[str, Any] = {"description": system.get("description", ""), "seed": None,
+                            "metrics": {"enabled": False}}
     if ours is not None:
+        data["metrics"] = ours.get("metrics", data["metrics"])
         unknown = set(ours.get("experiment", {})) - set(experiment)
         if unknown:
             raise InputError(f"{path}: annotation {ANNOTATION_TYPE}: unknown experiment key(s) {sorted(unknown)}")

@@ -191,7 +191,8 @@ def feedthrough_order(system: list[Component], links: list[Link]) -> list[int]:
 
 
 def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[RecordedSignal]:
-    """The recorded Real outputs: the record patterns' matches, then any limit signal not among them."""
+    """The recorded Real outputs: the record patterns' matches, then the signals that limits and
+    metrics need (recorded whatever the patterns say)."""
     candidates = [
         (k, f"{c.name}.{v.name}", v.valueReference)
         for k, c in enumerate(system)
@@ -208,9 +209,21 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
         for component, name, vr in matches:
             chosen.setdefault(name, RecordedSignal(component, name, vr))
     by_name = {c[1]: c for c in candidates}
-    for signal in config.experiment.limits:
+    needed = [(signal, ("experiment", "limits", signal)) for signal in config.experiment.limits]
+    patterns = []
+    if config.metrics.enabled:
+        needed += [(getattr(config.metrics.seat, axis), ("metrics", "seat", axis)) for axis in "xyz"]
+        patterns = [("tire_forces", config.metrics.tire_forces), ("tire_static", config.metrics.tire_static)]
+    for key, pattern in patterns:
+        if pattern is not None:
+            matches = [c[1] for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
+            if not matches:
+                raise InputError(f"{_origin(loaded, 'metrics', key)}: '{pattern}' matches no Real output"
+                                 f"{did_you_mean(pattern, by_name)}")
+            needed += [(name, ("metrics", key)) for name in matches]
+    for signal, keys in needed:
         if signal not in by_name:
-            raise InputError(f"{_origin(loaded, 'experiment', 'limits', signal)}: '{signal}' is not a Real output"
+            raise InputError(f"{_origin(loaded, *keys)}: '{signal}' is not a Real output"
                              f"{did_you_mean(signal, by_name)}")
         chosen.setdefault(signal, RecordedSignal(*by_name[signal]))
     return list(chosen.values())

@@ -1,0 +1,73 @@
+"""The evaluation criteria of one run, from its recorded signals: what `cosim run` prints and writes
+to metrics.json, and what `cosim metrics DIR` recomputes from a saved time series."""
+
+from __future__ import annotations
+
+import fnmatch
+
+import numpy as np
+import pandas as pd
+
+from orchestrator.config.schema import MetricsConfig
+from orchestrator.errors import InputError
+from orchestrator.metrics import directive_2002_44, seat_metrics, tire_load_rms
+
+SUMMARY_KEYS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum")
+UNITS = {"a_w": "m/s2", "a_v": "m/s2", "a8": "m/s2", "vdv": "m/s^1.75", "tire": "N"}
+
+
+def _column(frame: pd.DataFrame, name: str, key: str) -> np.ndarray:
+    if name not in frame.columns:
+        raise InputError(f"metrics.{key}: signal '{name}' is not in the time series")
+    return frame[name].to_numpy()
+
+
+def _matching(frame: pd.DataFrame, pattern: str, key: str) -> list[str]:
+    names = [c for c in frame.columns if fnmatch.fnmatchcase(c, pattern)]
+    if not names:
+        raise InputError(f"metrics.{key}: '{pattern}' matches no signal of the time series")
+    return names
+
+
+def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
+    """All metrics of a time series (a DataFrame with `time` and `component.variable` columns).
+
+    Raises MetricError (a ValueError and an InputError) with its reason when a metric cannot be
+    computed: a signal missing, too short, NaN — never a zero in its place."""
+    time = frame["time"].to_numpy()
+    if time.size < 2:
+        raise InputError("metrics: the time series has fewer than two samples")
+    fs = 1.0 / float(np.median(np.diff(time)))
+    static_rows = frame.iloc[0]
+    kept = frame[time >= time[0] + criteria.skip - 1e-12]
+    seat = criteria.seat
+    result: dict = seat_metrics(_column(kept, seat.x, "seat.x"), _column(kept, seat.y, "seat.y"),
+                                _column(kept, seat.z, "seat.z"), fs, exposure=criteria.exposure)
+    forces = _matching(frame, criteria.tire_forces, "tire_forces")
+    if criteria.tire_static is None:
+        static = {name: float(static_rows[name]) for name in forces}
+    else:
+        statics = _matching(frame, criteria.tire_static, "tire_static")
+        if len(statics) != len(forces):
+            raise InputError(f"metrics.tire_static: {len(statics)} signals for {len(forces)} tire forces")
+        static = {force: float(kept[name].iloc[0]) for force, name in zip(forces, statics)}
+    per_wheel = tire_load_rms({name: kept[name].to_numpy() for name in forces}, static)
+    result["tire_force_rms"] = per_wheel
+    result["tire_force_rms_sum"] = float(sum(per_wheel.values()))
+    result["directive_2002_44"] = directive_2002_44(a8=result["a8"], vdv8=result["vdv_8h"])
+    result["sampling_rate"] = fs
+    result["signals"] = {"seat": [seat.x, seat.y, seat.z], "tire_forces": forces,
+                         "tire_static": criteria.tire_static or "first sample of each force"}
+    return result
+
+
+def metric_lines(metrics: dict) -> list[str]:
+    """A short human summary of the metrics."""
+    flags = metrics["directive_2002_44"]
+    exceeded = [k for k, v in flags.items() if v]
+    return [
+        f"  ISO 2631-1: a_w x/y/z {metrics['a_wx']:.3f} / {metrics['a_wy']:.3f} / {metrics['a_wz']:.3f} m/s2, "
+        f"a_v {metrics['a_v']:.3f} m/s2, VDV(8h) {metrics['vdv_8h']:.2f} m/s^1.75, A(8) {metrics['a8']:.3f} m/s2",
+        f"  Directive 2002/44/EC: {'exceeds ' + ', '.join(exceeded) if exceeded else 'below the action values'}; "
+        f"sum of RMS dynamic tire forces {metrics['tire_force_rms_sum']:,.0f} N",
+    ]

@@ -1,0 +1,77 @@
+"""`cosim run` reports the ISO 2631-1 and tire-load metrics; `cosim metrics DIR` recomputes them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.metrics import seat_metrics
+from orchestrator.paths import configs_dir
+
+RUNS = configs_dir() / "runs"
+REQUIRED = ["a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum",
+            "crest_x", "crest_y", "crest_z", "directive_2002_44"]
+
+
+def cosim(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orchestrator", *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def iso_run(tmp_path_factory, fmus):
+    out = tmp_path_factory.mktemp("run") / "passive_iso_f"
+    result = cosim("run", str(RUNS / "passive_iso_f.yaml"), "--set", "experiment.stop=10", "--out", str(out))
+    assert result.returncode == 0, result.stdout + result.stderr
+    return out, result.stdout
+
+
+def test_run_writes_and_prints_the_metrics(iso_run):
+    out, stdout = iso_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert all(key in metrics for key in REQUIRED)
+    assert set(metrics["directive_2002_44"]) == {"a8_action", "a8_limit", "vdv_action", "vdv_limit"}
+    assert "ISO 2631-1: a_w x/y/z" in stdout and "Directive 2002/44/EC" in stdout
+    # the numbers are those of the metrics functions on the saved signals
+    frame = pd.read_parquet(out / "timeseries.parquet")
+    fs = 1.0 / np.median(np.diff(frame["time"]))
+    direct = seat_metrics(frame["body.seat_ax"], frame["body.seat_ay"], frame["body.seat_az"], fs)
+    assert metrics["a_v"] == pytest.approx(direct["a_v"], rel=1e-12)
+    wheels = [c for c in frame.columns if c.startswith("tire.tire_fz_")]
+    expected = sum(np.sqrt(np.mean((frame[w] - frame[w].iloc[0]) ** 2)) for w in wheels)
+    assert metrics["tire_force_rms_sum"] == pytest.approx(expected, rel=1e-12)
+    assert metrics["tire_force_rms_sum"] > 1000.0  # class F terrain shakes the tires
+
+
+def test_metrics_command_recomputes_without_simulating(iso_run, tmp_path):
+    out, _ = iso_run
+    original = json.loads((out / "metrics.json").read_text())
+    result = cosim("metrics", str(out))
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "metrics.json").read_text())["a_v"] == original["a_v"]
+    changed = cosim("metrics", str(out), "--set", "metrics.skip=3", "--set", "metrics.exposure=14400")
+    assert changed.returncode == 0, changed.stderr
+    recomputed = json.loads((out / "metrics.json").read_text())
+    assert recomputed["duration"] == pytest.approx(original["duration"] - 3.0, abs=2e-3)
+    assert recomputed["a_v"] != original["a_v"]
+    assert recomputed["a8"] == pytest.approx(recomputed["a8"])  # computed, not zero
+    assert recomputed["a8"] > 0
+
+
+def test_a_metric_that_cannot_be_computed_is_an_error_not_a_zero(tmp_path, fmus):
+    out = tmp_path / "short"
+    result = cosim("run", str(RUNS / "passive_iso_f.yaml"), "--set", "experiment.stop=1", "--out", str(out))
+    assert result.returncode == 2
+    assert "too short" in result.stdout
+    assert "error" in json.loads((out / "metrics.json").read_text())
+
+
+def test_metrics_signals_must_exist(tmp_path, fmus):
+    result = cosim("run", str(RUNS / "passive_iso_f.yaml"), "--set", "metrics.seat.z=body.seat_azz",
+                   "--out", str(tmp_path / "x"))
+    assert result.returncode == 2 and "metrics.seat.z" in result.stderr and "did you mean 'body.seat_az'" in result.stderr
+    assert not (tmp_path / "x").exists()
