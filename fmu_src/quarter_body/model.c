@@ -88,6 +88,7 @@ static fmi2Status write_outputs(ModelInstance *m, double t)
     m->r[R_arm_rate_fl] = (y[Y_VU] - y[Y_VS]) / (m->r[R_arm_length] * cos(alpha));
     m->r[R_z_s] = y[Y_QS];
     m->r[R_vz_s] = y[Y_VS];
+    m->r[R_chassis_vz_fl] = y[Y_VS];
     m->r[R_z_u] = y[Y_QU];
     return fmi2OK;
 }

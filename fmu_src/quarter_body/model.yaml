@@ -55,6 +55,7 @@ variables:
   - {name: arm_rate_fl, type: Real, causality: output, unit: rad/s, description: "Arm rate (z_u' - z_s') / (L cos alpha)"}
   - {name: act_force_static_fl, type: Real, causality: output, unit: N, description: "Actuator force equivalent to m_s g at alpha0"}
   - {name: tire_fz_static_fl, type: Real, causality: output, unit: N, description: "Static tire load (m_s + m_u) g"}
+  - {name: chassis_vz_fl, type: Real, causality: output, unit: m/s, description: "Sprung vertical velocity at the unit (= vz_s; the XT28 body's chassis_vz_fl, the controllers' sky-hook sensor)"}
   - {name: z_s, type: Real, causality: output, unit: m, description: "Sprung-mass displacement from the static equilibrium"}
   - {name: vz_s, type: Real, causality: output, unit: m/s, description: "Sprung-mass vertical velocity"}
   - {name: az_s, type: Real, causality: output, unit: m/s2, description: "Sprung-mass vertical acceleration"}

@@ -1,0 +1,15 @@
+description: >-
+  The XT28 with the semiactive suspension (susp_semiactive, L-EGH control law, default gains: see
+  fmu_src/susp_semiactive/model.yaml and docs/controllers.md) on ISO 8608 class F terrain at 6 km/h for 60 s
+  (100 m), faded in over the first 5 m, as runs/passive_iso_f.yaml. Wiring: configs/controllers.yaml.
+include: ../controllers.yaml
+seed: 1
+components:
+  body: {parameters: {speed: 1.6667}}
+  susp: {fmu: ../../fmus/susp_semiactive.fmu, parameters: {control_law: L-EGH}}
+  road: {parameters: {mode: iso8608, iso_class: F, fade_in_start: 0.0, fade_in_length: 5.0}}
+experiment: {start: 0.0, stop: 60.0, step: 0.001, master: gauss-seidel}
+record:
+  signals: [body.seat_a*, body.x_cm, body.z_cm, body.roll, body.pitch, body.roll_rate, body.pitch_rate,
+            body.arm_angle_*, body.arm_rate_*, body.tire_fz_static_*, tire.tire_fz_*, tire.deflection_*,
+            road.road_z_*, susp.act_force_*, susp.force_demand_*, susp.deflection_est_*, susp.damping_*, susp.damper_force_*, susp.stroke_rate_z_*]

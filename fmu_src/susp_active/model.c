@@ -1,0 +1,166 @@
+/* Active suspension (DESIGN.md §4, thesis §4.2.3, Eq. 27-30); the law is common/egh_law.h.
+ *
+ * Per wheel the vertical (quarter-vehicle) force is F_z,static + F, where F follows the EGH / L-EGH
+ * force F_ctrl through a first-order lag (actuator dynamics), integrated exactly with F_ctrl held over
+ * the step: F <- F_ctrl + (F - F_ctrl) exp(-h / tau). The lag acts on the control force in vertical
+ * terms: lagging the whole actuator force instead would lag the static force through the
+ * angle-dependent motion ratio and act as a spurious (phase-shifted) spring. The actuator force is
+ * the motion ratio (pendulum_arm.h) at the current arm angle applied to F_z,static + F, limited to
+ * |F_act| <= force_limit when that is > 0. No passive spring: k_c is the only spring.
+ *
+ * States (priv): the lagged control force (0 at setup: the machine starts in equilibrium) and the
+ * tire-deflection filter per wheel, set from the settled inputs at the first step (steady state).
+ */
+#include <stdlib.h>
+
+#include "model.h"
+#include "pendulum_arm.h"
+#include "egh_law.h"
+
+typedef struct {
+    int started;
+    double f_ctrl[N_WHEELS];     /* applied (lagged) vertical control force, N */
+    double d_est[N_WHEELS];      /* estimated tire deflection, m */
+    double d_est_static[N_WHEELS];
+    double d_meas_static[N_WHEELS];
+    double demand[N_WHEELS];     /* F_ctrl, N */
+} State;
+
+static ArmGeometry geometry(const ModelInstance *m) {
+    ArmGeometry g = {m->r[R_arm_length], m->r[R_arm_eye_distance], m->r[R_arm_mount_distance],
+                     m->r[R_arm_mount_angle]};
+    return g;
+}
+
+static double axle_value(const ModelInstance *m, int w, int front, int middle, int rear) {
+    return m->r[w < 2 ? front : (w < 4 ? middle : rear)];
+}
+
+static EghGains gains(const ModelInstance *m, int w) {
+    EghGains g = {axle_value(m, w, R_b_s_front, R_b_s_middle, R_b_s_rear),
+                  axle_value(m, w, R_b_g_front, R_b_g_middle, R_b_g_rear),
+                  axle_value(m, w, R_k_g_front, R_k_g_middle, R_k_g_rear),
+                  axle_value(m, w, R_b_p_front, R_b_p_middle, R_b_p_rear),
+                  axle_value(m, w, R_k_c_front, R_k_c_middle, R_k_c_rear),
+                  axle_value(m, w, R_k_l_front, R_k_l_middle, R_k_l_rear)};
+    return g;
+}
+
+static double lever_x(const ModelInstance *m, int w) {
+    return axle_value(m, w, R_lever_x_front, R_lever_x_middle, R_lever_x_rear);
+}
+
+static double lever_y(const ModelInstance *m, int w) {
+    return (w % 2 == 0) ? m->r[R_lever_y_left] : m->r[R_lever_y_right];
+}
+
+static int levelled(const ModelInstance *m) { return m->s[S_control_law][0] == 'L'; }
+
+static double static_fz(const ModelInstance *m, const ArmGeometry *g, int w) {
+    return arm_vertical_force_from_actuator(g, m->r[R_arm_mean_angle], m->r[R_act_force_static(w)]);
+}
+
+static double unsprung_mass(const ModelInstance *m, int w) {
+    return axle_value(m, w, R_unsprung_mass_front, R_unsprung_mass_middle, R_unsprung_mass_rear);
+}
+
+static double static_deflection_estimate(const ModelInstance *m, const ArmGeometry *g, int w) {
+    return (static_fz(m, g, w) + unsprung_mass(m, w) * m->r[R_gravity]) / m->r[R_tire_stiffness];
+}
+
+static EghFeedback feedback(const ModelInstance *m, const State *s, const ArmGeometry *g, int w) {
+    double a = m->r[R_arm_angle(w)], a0 = m->r[R_arm_mean_angle];
+    EghFeedback f;
+    f.zs_rate = m->r[R_chassis_vz(w)];
+    f.zu_rate = f.zs_rate + g->length * cos(a) * m->r[R_arm_rate(w)];
+    f.zs_minus_zu = -g->length * (sin(a) - sin(a0));
+    if (!s->started) f.zu_minus_zr = 0.0;
+    else if (m->b[B_ideal_feedback]) f.zu_minus_zr = -(m->r[R_deflection(w)] - s->d_meas_static[w]);
+    else f.zu_minus_zr = -(s->d_est[w] - s->d_est_static[w]);
+    f.pitch = m->r[R_pitch];
+    f.roll = m->r[R_roll];
+    return f;
+}
+
+/* Actuator force for the vertical control force f_ctrl at the current arm angle: the motion ratio
+ * applied to F_z,static + f_ctrl, limited to |F| <= force_limit when that is > 0. */
+static double actuator_force(const ModelInstance *m, const ArmGeometry *g, int w, double f_ctrl) {
+    double f_act = arm_actuator_force_from_vertical(g, m->r[R_arm_angle(w)], static_fz(m, g, w) + f_ctrl);
+    double limit = m->r[R_force_limit];
+    if (limit > 0.0) f_act = f_act > limit ? limit : (f_act < -limit ? -limit : f_act);
+    return f_act;
+}
+
+static void write_outputs(ModelInstance *m, const State *s) {
+    ArmGeometry g = geometry(m);
+    for (int w = 0; w < N_WHEELS; w++) {
+        double a = m->r[R_arm_angle(w)];
+        double f_act = actuator_force(m, &g, w, s->f_ctrl[w]);
+        m->r[R_act_force(w)] = f_act;
+        m->r[R_stroke_z(w)] = g.length * (sin(a) - sin(m->r[R_arm_mean_angle]));
+        m->r[R_force_demand(w)] = s->demand[w];
+        m->r[R_force_z(w)] = arm_vertical_force_from_actuator(&g, a, f_act);
+        m->r[R_deflection_est(w)] = s->started ? s->d_est[w] : static_deflection_estimate(m, &g, w);
+    }
+}
+
+fmi2Status model_update(ModelInstance *m) {
+    write_outputs(m, (const State *)m->priv);
+    return fmi2OK;
+}
+
+fmi2Status model_setup(ModelInstance *m) {
+    ArmGeometry g = geometry(m);
+    double a0 = m->r[R_arm_mean_angle];
+    if (!(arm_actuator_length(&g, a0) > 0.0) || fabs(arm_actuator_lever(&g, a0)) < 1e-9)
+        return model_error(m, "susp_active: arm geometry (eye %g m, mount %g m, angle %g rad) gives "
+                           "no actuator lever at arm_mean_angle = %g rad", g.eye_distance,
+                           g.mount_distance, g.mount_angle, a0);
+    if (fabs(cos(a0)) < 1e-6)
+        return model_error(m, "susp_active: arm_mean_angle = %g rad puts the arm vertical", a0);
+    if (!(m->r[R_force_time_constant] >= 0.0) || !isfinite(m->r[R_force_time_constant]))
+        return model_error(m, "susp_active: parameter force_time_constant = %g s must be finite and >= 0",
+                           m->r[R_force_time_constant]);
+    if (!(m->r[R_force_limit] >= 0.0))
+        return model_error(m, "susp_active: parameter force_limit = %g N must be >= 0 (0 = no limit)",
+                           m->r[R_force_limit]);
+    State *s = calloc(1, sizeof *s);
+    if (!s) return model_error(m, "susp_active: out of memory");
+    m->priv = s;
+    write_outputs(m, s);
+    return fmi2OK;
+}
+
+fmi2Status model_step(ModelInstance *m, double h) {
+    State *s = (State *)m->priv;
+    ArmGeometry g = geometry(m);
+    double decay_f = lag_decay(h, m->r[R_force_time_constant]);
+    double decay_t = lag_decay(h, m->r[R_tire_damping] / m->r[R_tire_stiffness]);
+    double f_tire[N_WHEELS];
+    for (int w = 0; w < N_WHEELS; w++) {  /* with the force applied over the last step */
+        double fz = arm_vertical_force_from_actuator(&g, m->r[R_arm_angle(w)], actuator_force(m, &g, w, s->f_ctrl[w]));
+        f_tire[w] = tire_force_estimate(unsprung_mass(m, w), m->r[R_hub_az(w)], fz, m->r[R_gravity]);
+    }
+    if (!s->started) {
+        for (int w = 0; w < N_WHEELS; w++) {
+            s->d_est[w] = f_tire[w] / m->r[R_tire_stiffness];
+            s->d_est_static[w] = static_deflection_estimate(m, &g, w);
+            s->d_meas_static[w] = m->r[R_deflection(w)];
+        }
+        s->started = 1;
+    }
+    for (int w = 0; w < N_WHEELS; w++) {
+        EghGains k = gains(m, w);
+        EghFeedback f = feedback(m, s, &g, w);
+        s->demand[w] = egh_force(&k, &f, lever_x(m, w), lever_y(m, w), levelled(m));
+        s->d_est[w] = lag_advance(s->d_est[w], f_tire[w] / m->r[R_tire_stiffness], decay_t);
+        s->f_ctrl[w] = lag_advance(s->f_ctrl[w], s->demand[w], decay_f);
+    }
+    write_outputs(m, s);
+    return fmi2OK;
+}
+
+void model_cleanup(ModelInstance *m) {
+    free(m->priv);
+    m->priv = NULL;
+}
