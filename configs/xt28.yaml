@@ -119,6 +119,7 @@ connections:
   - {from: body.hub_vx_*,           to: tire.hub_vx_*}
   - {from: road.road_z_*,           to: tire.road_z_*}
   - {from: road.road_dzdx_*,        to: tire.road_dzdx_*}
+  - {from: road.road_vz_*,          to: tire.road_vz_*}
   - {from: tire.tire_fz_*,          to: body.tire_fz_*}
   - {from: body.arm_angle_*,        to: susp.arm_angle_*}
   - {from: body.arm_rate_*,         to: susp.arm_rate_*}

@@ -210,8 +210,9 @@ def hold_on_springs(b, t_end, h, act_force=None, tire_damping_ratio=0.1, record=
 # ============================================================================ 1. geometry (thesis Table 2)
 
 def test_parameter_order_matches_model_yaml():
-    """enum BodyParam order = the parameter rows of model.yaml (substeps is model.c's only)."""
-    names = [n for n in model_yaml_parameters() if n != "substeps"]
+    """enum BodyParam order = the parameter rows of model.yaml (integrator_order and substeps are
+    model.c's only)."""
+    names = [n for n in model_yaml_parameters() if n not in ("substeps", "integrator_order")]
     assert names == NAMES
 
 
@@ -514,6 +515,20 @@ def test_fmu_model_exchange_with_fmpy_cvode(fmus, body):
     res = fmpy.simulate_fmu(str(fmus["xt28_body"]), fmi_type="ModelExchange", stop_time=3.0, output_interval=0.01,
                             start_values=FREE_FLIGHT, relative_tolerance=1e-8, output=["energy"])
     assert np.abs(res["energy"] - res["energy"][0]).max() <= 5e-3 * abs(res["energy"][0])
+
+
+def test_midpoint_integrator_agrees_with_rk4(fmus):
+    """integrator_order = 2 (two derivative evaluations per step) stays within 1e-4 of RK4 over 5 s of
+    free flight under fmpy's master: the inputs are held over a step, so the body's motion within a
+    step is smooth (measured on passive_iso_f: metrics within 1e-6 .. 6e-5)."""
+    from tests.fmu_io import simulate
+    names = ["z_cm", "roll", "pitch", "arm_angle_fl"]
+    rk4 = simulate(fmus["xt28_body"], 5.0, parameters=FREE_FLIGHT, outputs=names)
+    rk2 = simulate(fmus["xt28_body"], 5.0, parameters={**FREE_FLIGHT, "integrator_order": 2}, outputs=names)
+    for name in names:
+        scale = np.abs(rk4[name]).max()
+        assert np.abs(rk2[name] - rk4[name]).max() <= 1e-4 * scale, name
+    assert np.abs(rk2["z_cm"] - rk4["z_cm"]).max() > 0.0  # a different integrator really ran
 
 
 def test_fmu_rejects_a_negative_mass_naming_it(fmus, tmp_path):

@@ -160,7 +160,8 @@ def _with_connection(tmp_path: Path, connection: dict, name: str = "run.yaml") -
 def test_bad_connections_are_named(tmp_path, fmus, connection, expected):
     path = _with_connection(tmp_path, connection)
     message = error_of(path)
-    assert str(path) in message and "connections.11" in message and expected in message
+    index = len(yaml.safe_load((configs_dir() / "xt28.yaml").read_text())["connections"])  # the appended one
+    assert str(path) in message and f"connections.{index}" in message and expected in message
 
 
 def test_direct_feedthrough_cycle_is_reported_with_the_cycle(tmp_path, fmus):

@@ -61,7 +61,7 @@ def test_export_validates_against_fmpy_schemas(exported: Path) -> None:
     assert ssd.version == "1.0"
     assert [(c.name, c.source) for c in ssd.system.elements] == [
         (name, f"resources/{name}.fmu") for name in ("body", "susp", "tire", "road")]
-    assert len(ssd.system.connections) == 66  # 11 wheel connections x 6
+    assert len(ssd.system.connections) == 72  # 12 wheel connections x 6
     binding = ssd.system.parameterBindings[0]
     assert binding.source == "resources/parameters.ssv"
     parameters = read_ssv(str(exported), "resources/parameters.ssv", validate=True)

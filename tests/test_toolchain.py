@@ -51,8 +51,16 @@ def test_cosim_validate_passes_on_every_fmu(fmus):
     assert result.stdout.count("ok ") == len(fmus)
 
 
+def c_fmus(fmus: dict[str, Path]) -> dict[str, Path]:
+    """The FMUs built from C (the Python-hosted ones ship Python sources, not C)."""
+    from orchestrator.fmu.build import python_model_folders
+
+    python = {folder.name for folder in python_model_folders()}
+    return {name: path for name, path in fmus.items() if name not in python}
+
+
 def test_fmu_ships_its_sources_listed_in_the_model_description(fmus):
-    for name, path in fmus.items():
+    for name, path in c_fmus(fmus).items():
         with zipfile.ZipFile(path) as zf:
             shipped = {Path(n).name for n in zf.namelist() if n.startswith("sources/")}
             root = ElementTree.fromstring(zf.read("modelDescription.xml"))
@@ -63,7 +71,7 @@ def test_fmu_ships_its_sources_listed_in_the_model_description(fmus):
 
 def test_xml_and_c_table_come_from_the_same_rows(fmus):
     """Each variable in modelDescription.xml appears in model_vars.c with the same index order."""
-    for name, path in fmus.items():
+    for name, path in c_fmus(fmus).items():
         description = read_model_description(str(path))
         with zipfile.ZipFile(path) as zf:
             c_table = zf.read("sources/model_vars.c").decode()
@@ -165,7 +173,7 @@ def test_per_wheel_rows_expand_in_wheel_order():
     names = [v.name for v in table.variables if v.name.startswith("tire_fz_")]
     assert names == [f"tire_fz_{w}" for w in ("fl", "fr", "ml", "mr", "rl", "rr")]
     fz_fl = table.by_name()["tire_fz_fl"]
-    assert fz_fl.depends == ["hub_z_fl", "hub_vz_fl", "hub_vx_fl", "road_z_fl", "road_dzdx_fl"]
+    assert fz_fl.depends == ["hub_z_fl", "hub_vz_fl", "hub_vx_fl", "road_z_fl", "road_dzdx_fl", "road_vz_fl"]
 
 
 # ---- the FMI layer's guards ---------------------------------------------------------------

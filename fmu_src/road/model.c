@@ -8,6 +8,7 @@
  * modification time of a profile file) is unchanged: an optimizer re-running the same terrain
  * thousands of times pays for the profile once.
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +19,9 @@
 #include "road.h"
 
 #define DEFAULT_TRACK_FILE "skogforsk_track_estimate.csv" /* in the FMU's resources/ */
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 #define WINDOW_SAMPLES 7                                  /* road_window_0 .. road_window_6 */
 
 /* Track of each wheel, in the order W_FL .. W_RR. */
@@ -156,31 +160,50 @@ fmi2Status model_setup(ModelInstance *m)
     return model_update(m);
 }
 
-/* Height, slope and window of one wheel from its hub_x. */
-static void update_wheel(ModelInstance *m, const RoadProfile *p, int w)
+/* The lateral tilt at time t: the right track's extra height (m) and its rate (m/s). */
+static void tilt(const ModelInstance *m, double t, double *height, double *rate)
+{
+    double top = m->r[R_tilt_height], duration = m->r[R_tilt_time];
+    *height = 0.0;
+    *rate = 0.0;
+    if (top == 0.0 || t <= 0.0) return;
+    if (t >= duration) {
+        *height = top;
+        return;
+    }
+    *height = 0.5 * top * (1.0 - cos(M_PI * t / duration));
+    *rate = 0.5 * top * M_PI / duration * sin(M_PI * t / duration);
+}
+
+/* Height, slope, rate and window of one wheel from its hub_x at time t. */
+static void update_wheel(ModelInstance *m, const RoadProfile *p, int w, double t)
 {
     int side = WHEEL_SIDE[w];
     double x = m->r[R_hub_x_fl + w];        /* m */
     double window_dx = m->r[R_window_dx];   /* m */
-    m->r[R_road_z_fl + w] = road_height(p, side, x);
+    double lift = 0.0, lift_rate = 0.0;
+    if (side == ROAD_RIGHT) tilt(m, t, &lift, &lift_rate);
+    m->r[R_road_z_fl + w] = road_height(p, side, x) + lift;
     m->r[R_road_dzdx_fl + w] = road_slope(p, side, x);
+    m->r[R_road_vz_fl + w] = lift_rate;
     for (int k = 0; k < WINDOW_SAMPLES; k++)
-        m->r[WINDOW_FL[k] + w] = road_height(p, side, x + (k - 3) * window_dx);
+        m->r[WINDOW_FL[k] + w] = road_height(p, side, x + (k - 3) * window_dx) + lift;
 }
 
-fmi2Status model_update(ModelInstance *m)
+static fmi2Status update_at(ModelInstance *m, double t)
 {
     const RoadData *data = m->priv;
     const RoadProfile *p = data ? data->profile : NULL;
     if (!p) return model_error(m, "road: outputs asked before a successful set-up");
-    for (int w = 0; w < N_WHEELS; w++) update_wheel(m, p, w);
+    for (int w = 0; w < N_WHEELS; w++) update_wheel(m, p, w, t);
     return fmi2OK;
 }
 
+fmi2Status model_update(ModelInstance *m) { return update_at(m, m->time); }
+
 fmi2Status model_step(ModelInstance *m, double h)
 {
-    (void)h; /* no state: the outputs follow the held inputs */
-    return model_update(m);
+    return update_at(m, m->time + h); /* no state: the outputs at the step's end, inputs held */
 }
 
 void model_cleanup(ModelInstance *m)

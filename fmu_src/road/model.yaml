@@ -46,6 +46,17 @@ variables:
     start: 0.0
     min: 0.0
     description: Length of the half-cosine fade-in of the profile (0 = no fade), so a machine rolls onto it from flat ground
+  - name: tilt_height
+    causality: parameter
+    unit: m
+    start: 0.0
+    description: "Lateral tilt in time: the right track rises by this height over tilt_time (half-cosine), so a standing machine is put on a lateral slope quasi-statically (slope = atan(tilt_height / track width))"
+  - name: tilt_time
+    causality: parameter
+    unit: s
+    start: 1.0
+    min: 1.0e-3
+    description: Time over which the right track rises by tilt_height
   # ---- ISO 8608 ----------------------------------------------------------------------------------
   - name: iso_class
     type: String
@@ -109,6 +120,11 @@ variables:
     unit: "1"
     depends: [hub_x]
     description: Road slope dz/dx under the hub (slope of the linear interpolant; times forward speed = road vertical rate)
+  - name: road_vz
+    per_wheel: true
+    causality: output
+    unit: m/s
+    description: Rate of change in time of the road height under a fixed point (the lateral tilt's rate; 0 otherwise)
   - name: road_window_0
     per_wheel: true
     causality: output

@@ -1,12 +1,13 @@
 /* Single-point tire (DESIGN.md §4): per wheel, a vertical spring-damper between the hub and the road
- * point under it. Compression d = r0 - (z_hub - z_road), its rate d' = -(vz_hub - slope * vx_hub).
+ * point under it. Compression d = r0 - (z_hub - z_road), its rate
+ * d' = -(vz_hub - slope * vx_hub - vz_road), vz_road the road's own rate (a tilting rig; else 0).
  * Force F = max(0, k d + c d') while d > 0, else 0: the tire never pulls. No state.
  */
 #include "model.h"
 
 static void wheel_force(ModelInstance *m, int w) {
     double compression = m->r[R_unloaded_radius] - (m->r[R_hub_z(w)] - m->r[R_road_z(w)]);
-    double road_rate = m->r[R_road_dzdx(w)] * m->r[R_hub_vx(w)];
+    double road_rate = m->r[R_road_dzdx(w)] * m->r[R_hub_vx(w)] + m->r[R_road_vz(w)];
     double compression_rate = -(m->r[R_hub_vz(w)] - road_rate);
     double force = 0.0;
     if (compression > 0.0) {

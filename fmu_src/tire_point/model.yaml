@@ -20,12 +20,14 @@ variables:
      description: "Road height under the hub"}
   - {name: road_dzdx, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
      description: "Road slope under the hub"}
+  - {name: road_vz, per_wheel: true, type: Real, causality: input, unit: m/s, start: 0.0,
+     description: "Rate in time of the road height under a fixed point (a tilting test rig; 0 on a fixed road)"}
   - {name: tire_fz, per_wheel: true, type: Real, causality: output, unit: N,
-     depends: [hub_z, hub_vz, hub_vx, road_z, road_dzdx],
+     depends: [hub_z, hub_vz, hub_vx, road_z, road_dzdx, road_vz],
      description: "Vertical force of the ground on the hub, global Z (never negative)"}
   - {name: deflection, per_wheel: true, type: Real, causality: output, unit: m,
      depends: [hub_z, road_z],
      description: "Compression of the tire: unloaded radius - (hub_z - road_z); negative when airborne"}
   - {name: contact, per_wheel: true, type: Boolean, causality: output, variability: discrete,
-     depends: [hub_z, hub_vz, hub_vx, road_z, road_dzdx],
+     depends: [hub_z, hub_vz, hub_vx, road_z, road_dzdx, road_vz],
      description: "True while the tire pushes on the ground"}

@@ -476,15 +476,34 @@ static int rk4_substep(const BodyModel *m, double *x, const double *inputs, doub
     return err ? -1 : 0;
 }
 
-int body_rk4_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub,
-                  double *accel)
+/** One explicit midpoint (RK2) step of size h: two derivative evaluations instead of four. */
+static int rk2_substep(const BodyModel *m, double *x, const double *inputs, double h)
+{
+    double k1[BODY_NSTATE], k2[BODY_NSTATE], tmp[BODY_NSTATE];
+    int i, err = body_derivatives(m, x, inputs, k1, NULL);
+    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
+    err |= body_derivatives(m, tmp, inputs, k2, NULL);
+    for (i = 0; i < BODY_NSTATE; i++) x[i] += h * k2[i];
+    return err ? -1 : 0;
+}
+
+int body_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub, int order,
+              double *accel)
 {
     double dstate[BODY_NSTATE];
     if (nsub < 1) nsub = 1;
-    for (int i = 0; i < nsub; i++)
-        if (rk4_substep(m, state, inputs, h / nsub) != 0) return -1;
+    for (int i = 0; i < nsub; i++) {
+        int err = order == 2 ? rk2_substep(m, state, inputs, h / nsub) : rk4_substep(m, state, inputs, h / nsub);
+        if (err != 0) return -1;
+    }
     if (accel) return body_derivatives(m, state, inputs, dstate, accel);
     return 0;
+}
+
+int body_rk4_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub,
+                  double *accel)
+{
+    return body_step(m, state, inputs, h, nsub, 4, accel);
 }
 
 void body_mass_matrix(const BodyModel *m, const double *state, double *mass_matrix)

@@ -94,6 +94,11 @@ void body_static_forces(const BodyModel *model, double *tire_fz, double *act_for
 int body_derivatives(const BodyModel *model, const double *state, const double *inputs,
                      double *dstate, double *accel);
 
+/** Over h (s) in nsub equal substeps under held inputs with RK4 (order 4) or the explicit midpoint
+ *  rule (order 2, half the derivative evaluations); accel as in body_rk4_step. -1 on failure. */
+int body_step(const BodyModel *model, double *state, const double *inputs, double h, int nsub,
+              int order, double *accel);
+
 /** Classic RK4 over h (s) in nsub equal substeps under held inputs; accel as in
  *  body_derivatives, evaluated at the final state.  Returns 0 or -1 (see body_derivatives). */
 int body_rk4_step(const BodyModel *model, double *state, const double *inputs, double h,

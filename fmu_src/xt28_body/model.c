@@ -146,6 +146,9 @@ fmi2Status model_setup(ModelInstance *m)
     char err[BODY_ERRLEN];
     BodyPriv *priv;
     model_cleanup(m);
+    if (m->i[I_integrator_order] != 2 && m->i[I_integrator_order] != 4)
+        return model_error(m, "xt28_body: integrator_order = %d, expected 2 (midpoint) or 4 (RK4)",
+                           m->i[I_integrator_order]);
     for (int i = 0; i < BP_ARMS_LOCKED; i++) values[i] = m->r[param_index[i]];
     values[BP_ARMS_LOCKED] = m->b[B_arms_locked] ? 1.0 : 0.0;
     priv = calloc(1, sizeof *priv);
@@ -178,7 +181,7 @@ fmi2Status model_step(ModelInstance *m, double h)
     if (!priv) return model_error(m, "xt28_body: model_step before model_setup");
     read_state(m, state);
     read_inputs(m, inputs);
-    if (body_rk4_step(priv->body, state, inputs, h, m->i[I_substeps], NULL) != 0 ||
+    if (body_step(priv->body, state, inputs, h, m->i[I_substeps], m->i[I_integrator_order], NULL) != 0 ||
         !state_is_finite(state))
         return model_error(m, "xt28_body: state became NaN/Inf (or the mass matrix singular) in "
                               "the step from t = %g s to %g s", m->time, m->time + h);

@@ -45,7 +45,7 @@ def _run_ten_steps(path: Path) -> list[str]:
         slave = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
                           modelIdentifier=description.coSimulation.modelIdentifier,
                           instanceName="validate")
-        slave.instantiate(callbacks=log.callbacks)
+        slave.instantiate(callbacks=log.callbacks, loggingOn=bool(description.coSimulation.needsExecutionTool))
         instantiated = True
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()

@@ -96,7 +96,9 @@ class LoadedSystem:
                     modelIdentifier=component.fmu.model_identifier,
                     instanceName=component.name,
                 )
-                slave.instantiate(callbacks=log.callbacks)
+                # FMUs hosted by a tool (pythonfmu) log nothing, errors included, unless logging is on
+                needs_tool = bool(component.fmu.description.coSimulation.needsExecutionTool)
+                slave.instantiate(callbacks=log.callbacks, loggingOn=needs_tool)
                 self.logs.append(log)
                 self.slaves.append(slave)
         except Exception:

@@ -103,12 +103,12 @@ static int step_component(LoopRun *run, LoopComponent *c, double t) {
     double t0 = now();
     fmi2Status status = fmi2OK;
     if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
-    if (status < fmi2Error) {
+    if (status < fmi2Discard) {
         double t1 = now();
         status = c->do_step(c->component, t, run->step, fmi2True);
         c->step_seconds += now() - t1;
     }
-    if (status < fmi2Error && c->n_outputs > 0) {
+    if (status < fmi2Discard && c->n_outputs > 0) {
         status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, run->buffer + c->output_offset);
     }
     c->call_seconds += now() - t0;
@@ -151,7 +151,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
             LoopComponent *c = &run->components[run->order[k]];
             gather_inputs(run, c, source, step > 0);
             int status = step_component(run, c, t);
-            if (status >= fmi2Error) {
+            if (status >= fmi2Discard) { /* a step not done (discard) ends a fixed-step run too */
                 run->failure = FAIL_FMU;
                 run->failed_component = run->order[k];
                 run->fmi_status = status;

@@ -23,8 +23,8 @@ from orchestrator.config.loader import load_config
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RunResult, Simulator
-from orchestrator.study.evaluate import evaluate, metric_lines
-from orchestrator.study.provenance import git_revision, host, versions
+from orchestrator.metrics.run_metrics import evaluate, metric_lines
+from orchestrator.provenance import git_revision, host, versions
 from orchestrator.study.result_folder import ResultFolder
 from orchestrator.system import System, build_system
 

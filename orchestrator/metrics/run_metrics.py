@@ -10,10 +10,11 @@ import pandas as pd
 
 from orchestrator.config.schema import MetricsConfig
 from orchestrator.errors import InputError
-from orchestrator.metrics import directive_2002_44, seat_metrics, tire_load_rms
+from orchestrator.metrics.directive import directive_2002_44
+from orchestrator.metrics.seat import seat_metrics
+from orchestrator.metrics.tire_loads import tire_load_rms
 
 SUMMARY_KEYS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum")
-UNITS = {"a_w": "m/s2", "a_v": "m/s2", "a8": "m/s2", "vdv": "m/s^1.75", "tire": "N"}
 
 
 def _column(frame: pd.DataFrame, name: str, key: str) -> np.ndarray:
