@@ -157,16 +157,37 @@ def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False)
     return BuildResult(table.name, fmu_path, rebuilt=True)
 
 
+PYTHON_MODELS_DIR = "python"
+
+
+def python_model_folders(src: Path | None = None) -> list[Path]:
+    """Models written in Python (packaged with pythonfmu): `fmu_src/python/NAME/`."""
+    root = (src or fmu_src_dir()) / PYTHON_MODELS_DIR
+    return sorted(p for p in root.iterdir() if p.is_dir() and (p / "fmu.yaml").is_file()) if root.is_dir() else []
+
+
 def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path | None = None) -> list[BuildResult]:
-    """Build the named models (default: all of `fmu_src/`)."""
+    """Build the named models (default: all of `fmu_src/`, C models and Python models)."""
+    from orchestrator.fmu.python_build import build_python_model
+
     compiler = find_compiler()
+    out = out_dir or fmu_out_dir()
+    python_folders = {f.name: f for f in python_model_folders()}
+    if names:
+        python_names = [n for n in names if n in python_folders]
+        names = [n for n in names if n not in python_folders]
+        python_results = [build_python_model(python_folders[n], out, force) for n in python_names]
+        if not names:
+            return python_results
+    else:
+        python_results = [build_python_model(f, out, force) for f in python_folders.values()]
     folders = model_folders()
     if names:
         known = {f.name: f for f in folders}
         for name in names:
             if name not in known:
-                raise InputError(f"fmu_src: no model named '{name}'{did_you_mean(name, known)}; "
-                                 f"models: {', '.join(known)}")
+                candidates = [*known, *python_folders]
+                raise InputError(f"fmu_src: no model named '{name}'{did_you_mean(name, candidates)}; "
+                                 f"models: {', '.join(candidates)}")
         folders = [known[n] for n in names]
-    out = out_dir or fmu_out_dir()
-    return [build_model(folder, out, compiler, force) for folder in folders]
+    return [build_model(folder, out, compiler, force) for folder in folders] + python_results
