@@ -4,6 +4,7 @@
     cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
     cosim run CONFIG [--set K=V] [--out DIR]   simulate; write DIR/{timeseries.parquet,metrics.json,config.yaml,run.json}
     cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
+    cosim optimize CONFIG [--out DIR] [--workers N | --scheduler tcp://H:P] [--resume] [--set K=V]
 
 Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 """
@@ -68,6 +69,13 @@ def _metrics(args: argparse.Namespace) -> int:
     return metrics_of_folder(Path(args.folder), args.set)
 
 
+def _optimize(args: argparse.Namespace) -> int:
+    from orchestrator.optimize.driver import run_optimization
+
+    return run_optimization(args.config, args.set, Path(args.out) if args.out else None, workers=args.workers,
+                            scheduler=args.scheduler, resume=args.resume)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -97,6 +105,17 @@ def parser() -> argparse.ArgumentParser:
     metrics.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                          help="change a criterion, e.g. metrics.skip=5 or metrics.exposure=14400")
     metrics.set_defaults(func=_metrics)
+
+    optimize = sub.add_parser("optimize", help="NSGA-II over the co-simulation (pymoo), in parallel")
+    optimize.add_argument("config", help="optimization config (.yaml)")
+    optimize.add_argument("--out", help="result folder (default results/optimize_CONFIG_NAME)")
+    where = optimize.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local worker processes (default 2)")
+    where.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
+    optimize.add_argument("--resume", action="store_true", help="continue the optimization in --out")
+    optimize.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                          help="override a config value, e.g. algorithm.pop_size=8")
+    optimize.set_defaults(func=_optimize)
 
     export = sub.add_parser("export-ssp", help="write a run config as an SSP 1.0 System Structure Package")
     export.add_argument("config", help="run config (.yaml)")

@@ -1,0 +1,63 @@
+# Generated layout; edit freely. The body integrates with the midpoint rule (integrator_order=2): 30 %
+# faster, metrics within 1e-6..6e-5 of RK4 (README, benchmarks). Objectives: ISO 2631-1 a_v (m/s2) and the sum of RMS dynamic tire forces (N).
+# Static constraint (thesis 4.2.1): on a 10 deg lateral slope the load transfer (sum left - sum right)/total
+# may not exceed 0.2 (estimate: a rigid machine gives about 0.14, a soft one 0.29).
+description: "Passive suspension: per-axle spring rate and damping (thesis \xA74.3; ranges after Appendix D: stiffness\
+  \ 50-350 kN/m, damping 2-60 kN s/m). Terrain: the first 15 s of the estimated test track (front axle over the\
+  \ obstacles from 5 to 15 m)."
+base: ../runs/passive_track.yaml
+base_overrides:
+- experiment.stop=15.0
+- components.body.parameters.integrator_order=2
+variables:
+- name: k_front
+  lower: 50000.0
+  upper: 350000.0
+  drives:
+  - susp.k_front
+- name: k_middle
+  lower: 50000.0
+  upper: 350000.0
+  drives:
+  - susp.k_middle
+- name: k_rear
+  lower: 50000.0
+  upper: 350000.0
+  drives:
+  - susp.k_rear
+- name: c_front
+  lower: 2000.0
+  upper: 60000.0
+  drives:
+  - susp.c_front
+- name: c_middle
+  lower: 2000.0
+  upper: 60000.0
+  drives:
+  - susp.c_middle
+- name: c_rear
+  lower: 2000.0
+  upper: 60000.0
+  drives:
+  - susp.c_rear
+objectives:
+- a_v
+- tire_force_rms_sum
+constraints:
+- metric: slope_load_transfer
+  max: 0.2
+slope:
+  angle_deg: 10.0
+  ramp: 1.5
+  settle: 2.5
+  average: 0.5
+algorithm:
+  name: nsga2
+  pop_size: 30
+  n_gen: 100
+  seed: 1
+stopping:
+  window: 10
+  tolerance: 0.0001
+evaluation:
+  timeout: 120.0

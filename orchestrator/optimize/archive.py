@@ -1,0 +1,93 @@
+"""The evaluation archive: `DIR/evaluations.sqlite`, one row per finished evaluation, committed the
+moment it finishes (WAL mode, so a killed process loses nothing that was committed).
+
+A design is identified by the config hash and its exact design vector (the hex of each float), so a
+design already evaluated is looked up, not simulated again.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS evaluations (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    config_hash TEXT NOT NULL,
+    design_key TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    x TEXT NOT NULL,
+    objectives TEXT,
+    constraints TEXT,
+    status TEXT NOT NULL CHECK (status IN ('ok', 'failed', 'infeasible')),
+    reason TEXT,
+    slope TEXT,
+    wall_time REAL,
+    worker TEXT,
+    finished REAL NOT NULL,
+    UNIQUE (config_hash, design_key)
+);
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+
+
+def design_key(x: Iterable[float]) -> str:
+    """Exact identity of a design vector (bit patterns, not rounded decimals)."""
+    return ",".join(float(v).hex() for v in x)
+
+
+class Archive:
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.connection = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+        self.connection.execute("PRAGMA journal_mode=WAL")
+        self.connection.execute("PRAGMA synchronous=NORMAL")
+        self.connection.executescript(SCHEMA)
+
+    def lookup(self, config_hash: str, x: Iterable[float]) -> dict[str, Any] | None:
+        row = self.connection.execute(
+            "SELECT x, objectives, constraints, status, reason, slope, wall_time, worker, generation "
+            "FROM evaluations WHERE config_hash = ? AND design_key = ?", (config_hash, design_key(x))).fetchone()
+        if row is None:
+            return None
+        return {"x": json.loads(row[0]), "objectives": json.loads(row[1]) if row[1] else None,
+                "constraints": json.loads(row[2]) if row[2] else None, "status": row[3], "reason": row[4],
+                "slope": json.loads(row[5]) if row[5] else {}, "wall_time": row[6], "worker": row[7],
+                "generation": row[8], "cached": True}
+
+    def add(self, config_hash: str, generation: int, record: dict[str, Any]) -> None:
+        """Commit one finished evaluation (a repeat of an archived design is ignored)."""
+        self.connection.execute(
+            "INSERT OR IGNORE INTO evaluations (config_hash, design_key, generation, x, objectives, constraints, "
+            "status, reason, slope, wall_time, worker, finished) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (config_hash, design_key(record["x"]), generation, json.dumps(record["x"]),
+             json.dumps(record["objectives"]) if record.get("objectives") is not None else None,
+             json.dumps(record["constraints"]) if record.get("constraints") is not None else None,
+             record["status"], record.get("reason"), json.dumps(record.get("slope") or {}),
+             record.get("wall_time"), record.get("worker"), time.time()))
+
+    def rows(self, config_hash: str) -> list[dict[str, Any]]:
+        cursor = self.connection.execute(
+            "SELECT generation, x, objectives, constraints, status, reason, slope, wall_time, worker FROM evaluations "
+            "WHERE config_hash = ? ORDER BY id", (config_hash,))
+        return [{"generation": g, "x": json.loads(x), "objectives": json.loads(f) if f else None,
+                 "constraints": json.loads(c) if c else None, "status": s, "reason": r,
+                 "slope": json.loads(sl) if sl else {}, "wall_time": w, "worker": wk}
+                for g, x, f, c, s, r, sl, w, wk in cursor]
+
+    def count(self, config_hash: str) -> int:
+        return self.connection.execute("SELECT COUNT(*) FROM evaluations WHERE config_hash = ?",
+                                       (config_hash,)).fetchone()[0]
+
+    def set_meta(self, key: str, value: Any) -> None:
+        self.connection.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", (key, json.dumps(value)))
+
+    def get_meta(self, key: str) -> Any:
+        row = self.connection.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return json.loads(row[0]) if row else None
+
+    def close(self) -> None:
+        self.connection.close()

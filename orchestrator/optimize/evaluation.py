@@ -1,0 +1,169 @@
+"""One worker's evaluator: design vector -> objectives, constraints, status.
+
+A worker builds its simulators once (the base run and, if asked, the slope test) and reuses them for
+every design: each evaluation resets the FMUs and applies the design's parameters. Anything that
+goes wrong in a simulation is a result (`failed` with its reason), never an exception, so one bad
+design costs only itself.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import socket
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from orchestrator.config.schema import read_run_config
+from orchestrator.errors import CosimError, InputError, did_you_mean
+from orchestrator.master import Simulator
+from orchestrator.metrics.run_metrics import evaluate as run_metrics
+from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
+from orchestrator.paths import configs_dir
+from orchestrator.system import System, build_system
+
+LEFT, RIGHT = ("fl", "ml", "rl"), ("fr", "mr", "rr")
+
+
+def worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def design_parameters(config: OptimizeConfig, x: np.ndarray) -> dict[tuple[str, str], float]:
+    """(component, parameter) -> value for a design vector (one variable may drive several)."""
+    values: dict[tuple[str, str], float] = {}
+    for variable, value in zip(config.variables, x):
+        for target in variable.drives:
+            component, parameter = target.split(".")
+            values[(component, parameter)] = float(value)
+    return values
+
+
+def build_base_system(config: OptimizeConfig) -> System:
+    run_config, loaded = read_run_config(config.base, config.base_overrides)
+    return build_system(run_config, loaded)
+
+
+def slope_overrides(config: OptimizeConfig, track: float) -> list[str]:
+    """The base run turned into the static slope test: standing, flat road rising on the right."""
+    slope = config.slope
+    height = track * math.tan(math.radians(slope.angle_deg))
+    return [
+        *config.base_overrides,
+        "components.body.parameters.speed=0.0",
+        "components.road.parameters.mode=csv",
+        f"components.road.parameters.profile_file={configs_dir() / 'roads' / 'flat.csv'}",
+        f"components.road.parameters.tilt_height={height!r}",
+        f"components.road.parameters.tilt_time={slope.ramp!r}",
+        "experiment.start=0.0",
+        f"experiment.stop={slope.ramp + slope.settle!r}",
+        "metrics.enabled=false",
+    ]
+
+
+def check_design_targets(config: OptimizeConfig, system: System) -> None:
+    """Every `drives` entry names a real parameter of the system (checked before anything runs)."""
+    components = {c.name: c for c in system.components}
+    for variable in config.variables:
+        for target in variable.drives:
+            component, parameter = target.split(".")
+            if component not in components:
+                raise InputError(f"variables: '{variable.name}' drives '{target}': unknown component "
+                                 f"'{component}'{did_you_mean(component, components)}")
+            variables = components[component].fmu.variables
+            if parameter not in variables or variables[parameter].causality != "parameter":
+                names = [v.name for v in variables.values() if v.causality == "parameter"]
+                raise InputError(f"variables: '{variable.name}' drives '{target}': {component} has no "
+                                 f"parameter '{parameter}'{did_you_mean(parameter, names)}")
+
+
+class CosimEvaluator:
+    """Simulates designs on the XT28 (or any) run config; one per worker process."""
+
+    def __init__(self, config: OptimizeConfig) -> None:
+        self.config = config
+        system = build_base_system(config)
+        check_design_targets(config, system)
+        self.metrics_config = system.config.metrics
+        self.simulator = Simulator(system)
+        self.slope_simulator = None
+        if config.uses_slope:
+            track = float(system.components[system.index("road")].fmu.variables["track_width"].start)
+            run_config, loaded = read_run_config(config.base, slope_overrides(config, track))
+            self.slope_simulator = Simulator(build_system(run_config, loaded))
+
+    def slope_response(self, parameters: dict) -> dict[str, float]:
+        """Left/right load transfer (ΣF_left − ΣF_right)/ΣF and roll (rad) at rest on the slope."""
+        result = self.slope_simulator.run(parameters=parameters)
+        if not result.ok:
+            raise CosimError(f"slope test: {result.reason}")
+        n = max(1, int(round(self.config.slope.average / self.slope_simulator.system.config.experiment.step)))
+        left = sum(result.signal(f"tire.tire_fz_{w}")[-n:].mean() for w in LEFT)
+        right = sum(result.signal(f"tire.tire_fz_{w}")[-n:].mean() for w in RIGHT)
+        return {"slope_load_transfer": float((left - right) / (left + right)),
+                "slope_roll": float(result.signal("body.roll")[-n:].mean())}
+
+    def metrics(self, x: np.ndarray) -> dict[str, Any]:
+        parameters = design_parameters(self.config, x)
+        result = self.simulator.run(parameters=parameters)
+        if not result.ok:
+            raise CosimError(result.reason)
+        values = run_metrics(result.frame(), self.metrics_config)
+        if self.slope_simulator is not None:
+            values.update(self.slope_response(parameters))
+        return values
+
+    def close(self) -> None:
+        self.simulator.close()
+        if self.slope_simulator is not None:
+            self.slope_simulator.close()
+
+
+class FunctionEvaluator:
+    """A pure-function problem `module:callable`, f(x) -> objective values (or a dict of metrics)."""
+
+    def __init__(self, config: OptimizeConfig) -> None:
+        self.config = config
+        module, _, name = config.function.partition(":")
+        try:
+            self.function: Callable = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as e:
+            raise InputError(f"function: cannot import '{config.function}': {e}") from None
+
+    def metrics(self, x: np.ndarray) -> dict[str, Any]:
+        values = self.function(np.asarray(x, dtype=float))
+        if isinstance(values, dict):
+            return values
+        return {name: float(v) for name, v in zip(self.config.objectives, np.atleast_1d(values))}
+
+    def close(self) -> None:
+        pass
+
+
+def make_evaluator(config: OptimizeConfig) -> CosimEvaluator | FunctionEvaluator:
+    return CosimEvaluator(config) if config.base else FunctionEvaluator(config)
+
+
+def evaluate_design(evaluator, x: np.ndarray) -> dict[str, Any]:  # noqa: ANN001
+    """The archive record of one design: objectives, constraint values (≤ 0 feasible), status."""
+    config = evaluator.config
+    started = time.perf_counter()
+    record: dict[str, Any] = {"x": [float(v) for v in x], "worker": worker_name()}
+    try:
+        values = evaluator.metrics(np.asarray(x, dtype=float))
+        objectives = [float(values[name]) for name in config.objectives]
+        constraints = [float(values[c.metric]) - c.max for c in config.constraints]
+        if not all(math.isfinite(v) for v in objectives + constraints):
+            raise CosimError(f"a metric is not finite: {dict(zip(config.objectives, objectives))}")
+        record.update(objectives=objectives, constraints=constraints,
+                      status="ok" if all(c <= 0.0 for c in constraints) else "infeasible", reason=None,
+                      slope={k: values[k] for k in SLOPE_METRICS if k in values})
+    except (CosimError, ValueError, KeyError) as e:  # a failed simulation or metric is a result
+        record.update(objectives=None, constraints=None, status="failed", reason=str(e) or type(e).__name__)
+    except Exception as e:  # e.g. a user function raising: still only this design's failure
+        record.update(objectives=None, constraints=None, status="failed", reason=f"{type(e).__name__}: {e}")
+    record["wall_time"] = time.perf_counter() - started
+    return record

@@ -1,0 +1,252 @@
+"""Where evaluations run: local worker processes (default) or a Dask distributed cluster.
+
+Both load the FMUs once per worker and reuse them. Both turn every mishap into a `failed` record of
+that one design: a simulation error, a worker process that dies (an FMU segfault), an evaluation
+that exceeds the timeout.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing as mp
+import signal
+import time
+from multiprocessing.connection import Connection, wait
+from typing import Any, Callable
+
+import numpy as np
+
+from orchestrator.errors import InputError
+from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
+from orchestrator.optimize.spec import OptimizeConfig
+
+OnResult = Callable[[int, dict[str, Any]], None]
+WORKER_START_TIMEOUT = 300.0
+
+
+def failed_record(x: np.ndarray, reason: str, worker: str = "", wall_time: float | None = None) -> dict[str, Any]:
+    return {"x": [float(v) for v in x], "objectives": None, "constraints": None, "status": "failed",
+            "reason": reason, "worker": worker, "wall_time": wall_time, "slope": {}}
+
+
+def _describe_exit(code: int | None) -> str:
+    if code is not None and code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+# ---- local worker processes --------------------------------------------------------------------
+
+def _worker_main(config_json: str, connection: Connection) -> None:
+    config = OptimizeConfig.model_validate_json(config_json)
+    try:
+        evaluator = make_evaluator(config)
+    except Exception as e:  # reported to the parent, which stops with this message
+        connection.send(("init_error", f"{type(e).__name__}: {e}"))
+        return
+    connection.send(("ready", None))
+    while True:
+        message = connection.recv()
+        if message is None:
+            break
+        task, x = message
+        connection.send(("result", task, evaluate_design(evaluator, np.asarray(x))))
+    evaluator.close()
+
+
+class _Worker:
+    def __init__(self, context, config_json: str, number: int) -> None:  # noqa: ANN001
+        self.connection, child = context.Pipe()
+        self.process = context.Process(target=_worker_main, args=(config_json, child), daemon=True,
+                                       name=f"cosim-worker-{number}")
+        self.process.start()
+        child.close()
+        self.task: tuple[int, np.ndarray, float] | None = None  # (index, design, started)
+
+    @property
+    def name(self) -> str:
+        return f"local:{self.process.pid}"
+
+    def wait_ready(self) -> None:
+        if not self.connection.poll(WORKER_START_TIMEOUT):
+            raise InputError(f"worker {self.name} did not start within {WORKER_START_TIMEOUT:.0f} s")
+        kind, detail = self.connection.recv()
+        if kind == "init_error":
+            raise InputError(f"worker could not load the problem: {detail}")
+
+    def stop(self, kill: bool = False) -> None:
+        if kill:
+            self.process.kill()
+        else:
+            try:
+                self.connection.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+        self.process.join(timeout=10)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+        self.connection.close()
+
+
+class LocalExecutor:
+    """N worker processes, each with its own simulators; a dead or stuck worker is replaced."""
+
+    def __init__(self, config: OptimizeConfig, workers: int) -> None:
+        self.config = config
+        self.config_json = config.model_dump_json()
+        self.context = mp.get_context("spawn")
+        self.timeout = config.evaluation.timeout
+        self.started_workers = 0
+        self.workers = [self._start() for _ in range(workers)]
+        try:
+            for worker in self.workers:
+                worker.wait_ready()
+        except BaseException:  # one refused: stop them all (else they linger, writing to closed pipes)
+            for worker in self.workers:
+                worker.stop(kill=True)
+            raise
+        self.replaced = 0
+
+    @property
+    def n_workers(self) -> int:
+        return len(self.workers)
+
+    def _start(self) -> _Worker:
+        self.started_workers += 1
+        return _Worker(self.context, self.config_json, self.started_workers)
+
+    def _replace(self, worker: _Worker, kill: bool) -> _Worker:
+        worker.stop(kill=kill)
+        fresh = self._start()
+        fresh.wait_ready()
+        self.replaced += 1
+        return fresh
+
+    def map(self, designs: list[np.ndarray], on_result: OnResult) -> None:
+        """Evaluate `designs`; `on_result(index, record)` is called as each one finishes."""
+        queue = list(enumerate(designs))
+        queue.reverse()
+        while queue or any(w.task for w in self.workers):
+            for worker in self.workers:
+                if worker.task is None and queue:
+                    index, x = queue.pop()
+                    worker.connection.send((index, [float(v) for v in x]))
+                    worker.task = (index, x, time.perf_counter())
+            busy = [w for w in self.workers if w.task]
+            now = time.perf_counter()
+            next_deadline = min(w.task[2] + self.timeout for w in busy) - now
+            ready = wait([w.connection for w in busy] + [w.process.sentinel for w in busy],
+                         timeout=max(0.0, next_deadline))
+            for k, worker in enumerate(self.workers):
+                if worker.task is None:
+                    continue
+                index, x, started = worker.task
+                # poll(), not `in ready`: a result may have arrived while another worker was replaced
+                if worker.connection.poll():
+                    try:
+                        _, _, record = worker.connection.recv()
+                    except (EOFError, OSError):
+                        record = None
+                    if record is not None:
+                        worker.task = None
+                        on_result(index, record)
+                        continue
+                if worker.process.sentinel in ready or not worker.process.is_alive():
+                    worker.process.join(timeout=5)
+                    reason = f"worker process died ({_describe_exit(worker.process.exitcode)})"
+                    name = worker.name
+                    self.workers[k] = self._replace(worker, kill=False)
+                    on_result(index, failed_record(x, reason, name, time.perf_counter() - started))
+                elif time.perf_counter() - started > self.timeout:
+                    name = worker.name
+                    self.workers[k] = self._replace(worker, kill=True)
+                    on_result(index, failed_record(x, f"timed out after {self.timeout:g} s", name, self.timeout))
+
+    def close(self) -> None:
+        for worker in self.workers:
+            worker.stop()
+        self.workers = []
+
+
+# ---- Dask distributed --------------------------------------------------------------------------
+
+_dask_evaluators: dict[str, Any] = {}
+
+
+def _dask_evaluate(config_json: str, x: list[float]) -> dict[str, Any]:
+    """Runs on a Dask worker: one evaluator per worker process and problem, reused across tasks."""
+    from distributed import get_worker
+
+    key = hashlib.sha256(config_json.encode()).hexdigest()
+    if key not in _dask_evaluators:
+        _dask_evaluators[key] = make_evaluator(OptimizeConfig.model_validate_json(config_json))
+    record = evaluate_design(_dask_evaluators[key], np.asarray(x))
+    try:
+        record["worker"] = get_worker().address
+    except ValueError:
+        pass
+    return record
+
+
+class DaskExecutor:
+    """Evaluations as tasks on a Dask cluster (`dask scheduler` + `dask worker tcp://HOST:8786`).
+
+    A worker that dies loses only its task when the scheduler allows no retries
+    (DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=0); otherwise Dask retries the task elsewhere.
+    A task past the timeout is recorded as failed and cancelled; native code already running on
+    the worker finishes its run first (Dask cannot interrupt it)."""
+
+    def __init__(self, config: OptimizeConfig, address: str, connect_timeout: float = 10.0) -> None:
+        from distributed import Client
+
+        self.config = config
+        self.config_json = config.model_dump_json()
+        try:
+            self.client = Client(address, timeout=f"{connect_timeout}s")
+        except (OSError, TimeoutError) as e:
+            raise InputError(f"--scheduler {address}: no Dask scheduler answered within {connect_timeout:g} s "
+                             f"({type(e).__name__}); start one with 'dask scheduler' and workers with "
+                             f"'dask worker {address}'") from None
+        self.replaced = 0
+
+    @property
+    def n_workers(self) -> int:
+        return max(1, len(self.client.scheduler_info().get("workers", {})))
+
+    def map(self, designs: list[np.ndarray], on_result: OnResult) -> None:
+        from distributed import TimeoutError as DaskTimeoutError
+        from distributed import wait as dask_wait
+
+        timeout = self.config.evaluation.timeout
+        futures = {}
+        for index, x in enumerate(designs):
+            future = self.client.submit(_dask_evaluate, self.config_json, [float(v) for v in x], pure=False,
+                                        retries=0)
+            futures[future] = (index, x, time.perf_counter() + timeout * (1 + index // self.n_workers))
+        pending = set(futures)
+        while pending:
+            try:
+                done, _ = dask_wait(list(pending), timeout=1.0, return_when="FIRST_COMPLETED")
+            except DaskTimeoutError:  # distributed.wait raises when nothing finished within the timeout
+                done = set()
+            for future in done:
+                pending.discard(future)
+                index, x, _ = futures[future]
+                try:
+                    record = future.result()
+                except Exception as e:  # KilledWorker: the worker process died on this task
+                    record = failed_record(x, f"worker process died ({type(e).__name__}: {e})")
+                on_result(index, record)
+            for future in list(pending):
+                index, x, deadline = futures[future]
+                if time.perf_counter() > deadline:
+                    future.cancel()
+                    pending.discard(future)
+                    on_result(index, failed_record(x, f"timed out after {timeout:g} s"))
+
+    def close(self) -> None:
+        self.client.close()

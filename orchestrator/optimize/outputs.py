@@ -1,0 +1,99 @@
+"""What an optimization folder holds besides the archive: pareto.csv, hypervolume.csv, the two
+plots and run.json, each written whole (temporary file, then rename)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from orchestrator.provenance import git_revision, host, versions
+from orchestrator.optimize.front import feasible_front
+from orchestrator.optimize.spec import OptimizeConfig
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def pareto_frame(config: OptimizeConfig, front: list[dict]) -> pd.DataFrame:
+    rows = []
+    for record in front:
+        row = {v.name: x for v, x in zip(config.variables, record["x"])}
+        row.update({name: f for name, f in zip(config.objectives, record["objectives"])})
+        row.update({f"constraint_{c.metric}": g + c.max for c, g in zip(config.constraints, record["constraints"] or [])})
+        row.update(record.get("slope") or {})
+        row["generation"] = record["generation"]
+        rows.append(row)
+    frame = pd.DataFrame(rows)
+    return frame.sort_values(config.objectives[0]).reset_index(drop=True) if len(frame) else frame
+
+
+def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[dict],
+          history: list[tuple[int, int, float]]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = np.array([r["objectives"] for r in records if r["status"] == "ok"])
+    figure, axes = plt.subplots(figsize=(6, 4.5))
+    if len(config.objectives) >= 2 and ok.size:
+        axes.scatter(ok[:, 0], ok[:, 1], s=8, c="0.7", label="feasible evaluations")
+        if front:
+            F = np.array(sorted((r["objectives"] for r in front), key=lambda f: f[0]))
+            axes.plot(F[:, 0], F[:, 1], "o-", c="C3", ms=4, label="non-dominated")
+        axes.set_xlabel(config.objectives[0])
+        axes.set_ylabel(config.objectives[1])
+        axes.legend()
+    axes.set_title(config.description[:70] or "Pareto front")
+    figure.tight_layout()
+    figure.savefig(out / ".pareto.png.tmp.png", dpi=110)
+    plt.close(figure)
+    os.replace(out / ".pareto.png.tmp.png", out / "pareto.png")
+
+    figure, axes = plt.subplots(figsize=(6, 3.5))
+    if history:
+        generations, _, hv = zip(*history)
+        axes.plot(generations, hv, "o-", ms=3)
+    axes.set_xlabel("generation")
+    axes.set_ylabel("hypervolume")
+    figure.tight_layout()
+    figure.savefig(out / ".hypervolume.png.tmp.png", dpi=110)
+    plt.close(figure)
+    os.replace(out / ".hypervolume.png.tmp.png", out / "hypervolume.png")
+
+
+def write_outputs(out: Path, config: OptimizeConfig, records: list[dict], history: list[tuple[int, int, float]],
+                  reference: list[float] | None, final: bool, run_info: dict[str, Any] | None = None) -> None:
+    """pareto.csv and hypervolume.csv every generation; the plots and run.json at the end."""
+    front = feasible_front(records)
+    write_text_atomic(out / "pareto.csv", pareto_frame(config, front).to_csv(index=False))
+    hv = pd.DataFrame(history, columns=["generation", "evaluations", "hypervolume"])
+    write_text_atomic(out / "hypervolume.csv", hv.to_csv(index=False))
+    if not final:
+        return
+    _plot(out, config, records, front, history)
+    from orchestrator.provenance import git_revision, host, versions
+
+    seconds = (run_info or {}).get("seconds", {})
+    evaluated = [r for r in records if r.get("wall_time")]
+    info = {
+        **(run_info or {}),
+        "generations": len(history),
+        "evaluations": len(records),
+        "statuses": {s: sum(1 for r in records if r["status"] == s) for s in ("ok", "infeasible", "failed")},
+        "reference_point": reference,
+        "evaluations_per_second": len(evaluated) / seconds["total"] if seconds.get("total") else None,
+        "mean_evaluation_seconds": float(np.mean([r["wall_time"] for r in evaluated])) if evaluated else None,
+        "versions": versions(),
+        "git": git_revision(),
+        "host": host(),
+    }
+    write_text_atomic(out / "run.json", json.dumps(info, indent=2, default=str) + "\n")

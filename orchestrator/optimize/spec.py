@@ -1,0 +1,162 @@
+"""The optimization config (`cosim optimize CONFIG.yaml`): what is varied, what is minimized, how.
+
+    base: ../runs/passive_track.yaml          # the run config every evaluation simulates
+    base_overrides: [experiment.stop=15]      # --set style changes of the base run
+    variables:                                # design variables: bounds and the parameter(s) each drives
+      - {name: k_front_rear, lower: 50000, upper: 350000, drives: [susp.k_front, susp.k_rear]}
+    objectives: [a_v, tire_force_rms_sum]     # metric names of metrics.json
+    constraints: [{metric: slope_load_transfer, max: 0.75}]
+    slope: {angle_deg: 10.0}                  # the static lateral-slope test (thesis §4.2.1)
+    algorithm: {name: nsga2, pop_size: 30, n_gen: 100, seed: 1}
+    stopping: {window: 10, tolerance: 1.0e-4} # optional: stop when the hypervolume stops growing
+    evaluation: {timeout: 120}
+
+A pure-function problem (`function: module:callable`, no FMUs) exercises the same pipeline.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from orchestrator.config.loader import LoadedConfig, load_config
+from orchestrator.errors import InputError, did_you_mean
+
+# Metrics an objective or constraint may name (metrics.json of `cosim run`, plus the slope test).
+SEAT_METRICS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8",
+                "crest_x", "crest_y", "crest_z", "mtvv_x", "mtvv_y", "mtvv_z")
+RUN_METRICS = SEAT_METRICS + ("tire_force_rms_sum",)
+SLOPE_METRICS = ("slope_load_transfer", "slope_roll")
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Variable(Strict):
+    name: str
+    lower: float
+    upper: float
+    drives: list[str] = Field(min_length=1, description="component.parameter names this variable sets")
+
+    @model_validator(mode="after")
+    def _bounds(self) -> "Variable":
+        if not self.lower < self.upper:
+            raise ValueError(f"variable '{self.name}': lower {self.lower} must be below upper {self.upper}")
+        for target in self.drives:
+            if target.count(".") != 1:
+                raise ValueError(f"variable '{self.name}': '{target}' is not COMPONENT.PARAMETER")
+        return self
+
+
+class Constraint(Strict):
+    metric: str
+    max: float
+
+
+class Slope(Strict):
+    """Static equilibrium across a lateral slope (thesis §4.2.1): the machine stands on a road whose
+    right track rises to the slope, settles, and the left/right load transfer is measured."""
+
+    enabled: bool = True
+    angle_deg: float = Field(10.0, gt=0.0, lt=45.0)
+    ramp: float = Field(1.5, gt=0.0, description="s to tilt the ground")
+    settle: float = Field(2.5, gt=0.0, description="s to settle after tilting")
+    average: float = Field(0.5, gt=0.0, description="s at the end over which the loads are averaged")
+
+
+class Algorithm(Strict):
+    name: Literal["nsga2"] = "nsga2"
+    pop_size: int = Field(30, ge=2)
+    n_gen: int = Field(100, ge=1)
+    seed: int = 1
+
+
+class Stopping(Strict):
+    window: int = Field(10, ge=1, description="generations over which the gain is measured")
+    tolerance: float = Field(1e-4, gt=0.0, description="relative hypervolume gain below which to stop")
+
+
+class Evaluation(Strict):
+    timeout: float = Field(300.0, gt=0.0, description="s per evaluation before it is stopped and recorded")
+    penalty: float = Field(1e12, gt=0.0, description="objective value given to a failed evaluation")
+
+
+class OptimizeConfig(Strict):
+    description: str = ""
+    base: str | None = Field(None, description="run config (path relative to this file)")
+    base_overrides: list[str] = Field(default_factory=list)
+    function: str | None = Field(None, description="module:callable for a pure-function problem (no FMUs)")
+    variables: list[Variable] = Field(min_length=1)
+    objectives: list[str] = Field(default_factory=lambda: ["a_v", "tire_force_rms_sum"], min_length=1)
+    constraints: list[Constraint] = Field(default_factory=list)
+    slope: Slope = Field(default_factory=Slope)
+    algorithm: Algorithm = Field(default_factory=Algorithm)
+    stopping: Stopping | None = None
+    evaluation: Evaluation = Field(default_factory=Evaluation)
+    reference_point: list[float] | None = Field(None, description="hypervolume reference; default: fixed "
+                                                "from the first generation (1.1 x the worst feasible value)")
+
+    @model_validator(mode="after")
+    def _one_problem(self) -> "OptimizeConfig":
+        if (self.base is None) == (self.function is None):
+            raise ValueError("give either base (a run config) or function (module:callable), not both")
+        if self.reference_point is not None and len(self.reference_point) != len(self.objectives):
+            raise ValueError(f"reference_point has {len(self.reference_point)} values for "
+                             f"{len(self.objectives)} objectives")
+        return self
+
+    @property
+    def uses_slope(self) -> bool:
+        """Whether an evaluation runs the slope test: a metric of it is an objective or a constraint."""
+        named = set(self.objectives) | {c.metric for c in self.constraints}
+        return self.base is not None and self.slope.enabled and bool(named & set(SLOPE_METRICS))
+
+
+def _check_metric_names(config: OptimizeConfig, path: Path) -> None:
+    known = RUN_METRICS + SLOPE_METRICS if config.base else None
+    if known is None:
+        return
+    for k, name in enumerate(config.objectives):
+        if name not in known:
+            raise InputError(f"{path}: objectives.{k}: '{name}' is not a metric{did_you_mean(name, known)}; "
+                             f"metrics: {', '.join(known)}")
+    for k, constraint in enumerate(config.constraints):
+        if constraint.metric not in known:
+            raise InputError(f"{path}: constraints.{k}.metric: '{constraint.metric}' is not a metric"
+                             f"{did_you_mean(constraint.metric, known)}")
+
+
+def read_optimize_config(path: str | Path, overrides: list[str] | None = None) -> tuple[OptimizeConfig, LoadedConfig]:
+    """Load (includes, `--set`), validate, and make `base` absolute."""
+    loaded = load_config(path, overrides)
+    try:
+        config = OptimizeConfig.model_validate(loaded.data)
+    except ValidationError as e:
+        error = e.errors()[0]
+        where = ".".join(str(p) for p in error["loc"])
+        fields = list(OptimizeConfig.model_fields)
+        hint = did_you_mean(str(error["loc"][-1]), fields) if error["type"] == "extra_forbidden" else ""
+        raise InputError(f"{loaded.origin(tuple(str(p) for p in error['loc']))}: {where or 'config'}: "
+                         f"{error['msg']}{hint}") from None
+    if config.base is not None:
+        base = Path(config.base)
+        config.base = str(base if base.is_absolute() else (Path(loaded.origin(("base",))).parent / base).resolve())
+    _check_metric_names(config, loaded.path)
+    return config, loaded
+
+
+def config_hash(config: OptimizeConfig, base_data: dict[str, Any] | None) -> str:
+    """What identifies an evaluation's meaning: the problem (not the algorithm settings), and the
+    resolved base run. Two designs with the same hash and vector give the same result."""
+    payload = {
+        "base": base_data, "function": config.function,
+        "variables": [v.model_dump() for v in config.variables],
+        "objectives": config.objectives, "constraints": [c.model_dump() for c in config.constraints],
+        "slope": config.slope.model_dump(), "penalty": config.evaluation.penalty,
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]

@@ -1,0 +1,478 @@
+"""`cosim optimize` (orchestrator/optimize): NSGA-II against pymoo itself, resume after SIGKILL, worker
+faults in native code, a Dask cluster, bad input, and a small XT28 optimization end to end.
+
+Fixtures: configs/optimize/tests/zdt1.yaml (pure function), passive_small.yaml (passive_track.yaml with
+8 s of track, a shorter slope test, pop 6 x 3 generations), crash_probe.yaml over
+configs/tests/xt28_crash_probe.yaml (the fmu_src/crash_probe FMU segfaults or hangs on demand).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from orchestrator.cli import main
+from orchestrator.optimize.archive import design_key
+from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
+from orchestrator.optimize.executors import LocalExecutor
+from orchestrator.optimize.spec import read_optimize_config
+from orchestrator.paths import configs_dir, project_root
+
+TESTS = configs_dir() / "optimize" / "tests"
+ZDT1 = TESTS / "zdt1.yaml"
+PASSIVE = TESTS / "passive_small.yaml"
+CRASH = TESTS / "crash_probe.yaml"
+POP = 6
+
+# A tip-over limit the slope test of about half of the designs exceeds (their roll settles near
+# -0.20 .. -0.24 rad on the 10 deg slope), and a slope constraint some of the rest violate.
+LIMITS = ('base_overrides=[experiment.stop=8.0, "experiment.limits={body.roll: [-0.22, 0.22], '
+          'body.pitch: [-0.7, 0.7]}"]')
+CONSTRAINT = "constraints=[{metric: slope_load_transfer, max: 0.150}]"
+
+
+def optimize(*args: str | Path) -> int:
+    """`cosim optimize ARGS` in this process; the exit code."""
+    return main(["optimize", *map(str, args)])
+
+
+def archive_rows(db: Path) -> list[tuple]:
+    """Every archived evaluation, read-only (never creates the file), [] while there is none yet."""
+    if not db.is_file():
+        return []
+    try:
+        connection = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5.0)
+    except sqlite3.Error:
+        return []
+    try:
+        return connection.execute(
+            "SELECT id, generation, design_key, x, objectives, constraints, status, reason, worker, finished "
+            "FROM evaluations ORDER BY id").fetchall()
+    except sqlite3.Error:  # the table is not created yet
+        return []
+    finally:
+        connection.close()
+
+
+def records(db: Path) -> list[dict]:
+    keys = ("id", "generation", "design_key", "x", "objectives", "constraints", "status", "reason", "worker",
+            "finished")
+    out = []
+    for row in archive_rows(db):
+        record = dict(zip(keys, row))
+        for k in ("x", "objectives", "constraints"):
+            record[k] = json.loads(record[k]) if record[k] else None
+        out.append(record)
+    return out
+
+
+def dominates(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.all(a <= b) and np.any(a < b))
+
+
+def assert_front_is_non_dominated(folder: Path, objectives: list[str]) -> pd.DataFrame:
+    """pareto.csv: no row dominated by another row, nor by any feasible (ok) archived design."""
+    front = pd.read_csv(folder / "pareto.csv")
+    F = front[objectives].to_numpy()
+    for i in range(len(F)):
+        for j in range(len(F)):
+            assert i == j or not dominates(F[j], F[i]), f"pareto.csv row {i} is dominated by row {j}"
+    ok = np.array([r["objectives"] for r in records(folder / "evaluations.sqlite") if r["status"] == "ok"])
+    for i in range(len(F)):
+        assert not any(dominates(f, F[i]) for f in ok), f"pareto.csv row {i} is dominated by an archived design"
+    return front
+
+
+def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    """Every file of a folder: its bytes and modification time. SQLite's shared-memory index
+    (`*-shm`) is left out: any reader, this test's own included, touches it; it holds no data."""
+    return {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in sorted(folder.iterdir())
+            if not p.name.endswith("-shm")}
+
+
+# ---- 1. the pipeline is pymoo's own NSGA-II ---------------------------------------------------------
+
+def test_zdt1_final_population_equals_pymoo(tmp_path):
+    """configs/optimize/tests/zdt1.yaml through `cosim optimize` (2 worker processes, archive, ask/tell,
+    checkpoints). Reference: pymoo's own minimize(get_problem("zdt1", n_var=5), NSGA2(pop_size=20),
+    ("n_gen", 15), seed=1). The final non-dominated set (X and F) is identical, element by element in
+    the same order (measured: bit-identical, 18 designs)."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+    from pymoo.problems import get_problem
+
+    out = tmp_path / "zdt1"
+    assert optimize(ZDT1, "--out", out, "--workers", "2") == 0
+    with open(out / "checkpoint.pkl", "rb") as f:
+        state = pickle.load(f)
+    assert state.generation == 15
+    ours_F, ours_X = state.algorithm.opt.get("F"), state.algorithm.opt.get("X")
+
+    reference = minimize(get_problem("zdt1", n_var=5), NSGA2(pop_size=20), ("n_gen", 15), seed=1)
+    assert ours_F.shape == reference.F.shape
+    np.testing.assert_array_equal(ours_F, reference.F)
+    np.testing.assert_array_equal(ours_X, reference.X)
+
+    # hypervolume.csv: 15 generations, never decreasing (fixed reference point of the config).
+    hv = pd.read_csv(out / "hypervolume.csv")
+    assert list(hv["generation"]) == list(range(1, 16))
+    assert list(hv["evaluations"]) == [20 * g for g in range(1, 16)]
+    assert np.all(np.diff(hv["hypervolume"]) >= 0.0)
+    assert 0.0 < hv["hypervolume"].iloc[-1] < 1.1 * 11.0
+
+    front = assert_front_is_non_dominated(out, ["f1", "f2"])
+    # ZDT1 itself: f1 = x1 for every design of the front.
+    np.testing.assert_array_equal(front["f1"], front["x1"])
+    assert len(records(out / "evaluations.sqlite")) == 300
+
+
+# ---- 2. resume after SIGKILL -------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def reference(fmus, tmp_path_factory) -> Path:  # noqa: ARG001 (fmus: the FMUs are built)
+    """An uninterrupted run of passive_small.yaml (pop 6, 3 generations, 2 local workers)."""
+    out = tmp_path_factory.mktemp("optimize") / "reference"
+    assert optimize(PASSIVE, "--out", out, "--workers", "2") == 0
+    return out
+
+
+def kill_when(out: Path, log: Path, condition, resume: bool = False) -> list[tuple]:  # noqa: ANN001
+    """Start `cosim optimize` on passive_small.yaml in its own session, SIGKILL its whole process
+    group (driver and spawned workers) as soon as `condition(archive rows)` holds; the rows then."""
+    db = out / "evaluations.sqlite"
+    command = [sys.executable, "-m", "orchestrator", "optimize", str(PASSIVE), "--out", str(out), "--workers", "2"]
+    with open(log, "a") as stream:
+        process = subprocess.Popen(command + (["--resume"] if resume else []), stdout=stream,
+                                   stderr=subprocess.STDOUT, cwd=project_root(), start_new_session=True)
+        try:
+            deadline = time.monotonic() + 180.0
+            while not condition(archive_rows(db)):
+                assert process.poll() is None, f"finished before the kill: {log.read_text()}"
+                assert time.monotonic() < deadline, "the moment to kill never came"
+                time.sleep(0.01)
+        finally:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    assert process.returncode == -signal.SIGKILL
+    deadline = time.monotonic() + 10.0
+    while True:  # the spawned workers died with the driver
+        try:
+            os.killpg(process.pid, 0)
+        except ProcessLookupError:
+            break
+        assert time.monotonic() < deadline, "a worker process outlived the SIGKILL of its group"
+        time.sleep(0.05)
+    return archive_rows(db)
+
+
+def test_resume_after_sigkill_loses_and_repeats_nothing(reference, tmp_path):
+    """Kill `cosim optimize` (and its worker processes) with SIGKILL while generation 1 is partly
+    evaluated (no checkpoint yet), `--resume` it and kill it again while generation 2 is partly
+    evaluated, then `--resume` to the end. Reference: the uninterrupted run of the same config and
+    seed. Every evaluation committed before a kill is still there unchanged (same row, same
+    `finished` time); none is simulated again (the last session simulates exactly the missing
+    ones, and no design is archived twice); the archive holds the same designs with the same
+    results as the reference, and pareto.csv and hypervolume.csv are byte-identical to its."""
+    expected = records(reference / "evaluations.sqlite")
+    n_gen2 = sum(1 for r in expected if r["generation"] == 2)
+    assert len(expected) == 3 * POP and n_gen2 == POP
+
+    out, log = tmp_path / "killed", tmp_path / "killed.log"
+    db = out / "evaluations.sqlite"
+    in_gen = lambda g, rows: sum(1 for r in rows if r[1] == g)  # noqa: E731
+
+    first = kill_when(out, log, lambda rows: 1 <= in_gen(1, rows) < POP)
+    assert 1 <= in_gen(1, first) < POP and not (out / "checkpoint.pkl").exists()
+    before = kill_when(out, log, lambda rows: 1 <= in_gen(2, rows) < n_gen2, resume=True)
+    assert before[:len(first)] == first, "an evaluation committed before the first kill changed or vanished"
+    done_gen2 = in_gen(2, before)
+    assert in_gen(1, before) == POP and 1 <= done_gen2 < n_gen2
+    with open(out / "checkpoint.pkl", "rb") as f:
+        assert pickle.load(f).generation == 1  # the last complete generation
+    print(f"killed with {len(first)} of {POP} evaluations of generation 1, then with {done_gen2} of "
+          f"{n_gen2} of generation 2")
+
+    assert optimize(PASSIVE, "--out", out, "--workers", "2", "--resume") == 0
+    after = archive_rows(db)
+    assert after[:len(before)] == before, "an evaluation committed before the kill changed or vanished"
+    keys = [r[2] for r in after]
+    assert len(keys) == len(set(keys)) == len(expected)
+    assert set(keys) == {r["design_key"] for r in expected}
+    run = json.loads((out / "run.json").read_text())
+    assert run["simulated_this_session"] == len(expected) - len(before)  # nothing simulated twice
+    seconds = run["seconds"]  # the time split spans both sessions (up to the killed one's checkpoint)
+    assert seconds["evaluations"] + seconds["algorithm"] <= seconds["total"]
+    # the same results as the reference, design by design
+    by_key = {r["design_key"]: r for r in expected}
+    for r in records(db):
+        ref = by_key[r["design_key"]]
+        assert (r["objectives"], r["constraints"], r["status"], r["generation"]) == \
+               (ref["objectives"], ref["constraints"], ref["status"], ref["generation"])
+    assert (out / "pareto.csv").read_text() == (reference / "pareto.csv").read_text()
+    assert (out / "hypervolume.csv").read_text() == (reference / "hypervolume.csv").read_text()
+    assert len(pd.read_csv(out / "pareto.csv")) >= 1
+
+
+def test_resume_of_a_different_problem_is_refused(reference, capsys):
+    """`--resume` on a folder made with other base_overrides (experiment.stop 8 -> 7 s): exit 2, the
+    message names the difference, and nothing in the folder changes (bytes and mtimes)."""
+    before = snapshot(reference)
+    rows = archive_rows(reference / "evaluations.sqlite")
+    capsys.readouterr()
+    assert optimize(PASSIVE, "--out", reference, "--resume", "--set", "base_overrides=[experiment.stop=7.0]") == 2
+    err = capsys.readouterr().err
+    assert "holds a different optimization" in err
+    assert "experiment.stop: 8.0 -> 7.0" in err
+    assert snapshot(reference) == before
+    assert archive_rows(reference / "evaluations.sqlite") == rows
+
+
+# ---- 3. faults: a worker that segfaults or hangs in native code ------------------------------------
+
+def test_crash_and_hang_in_native_code_cost_only_their_evaluation(fmus):  # noqa: ARG001
+    """crash_probe.yaml: probe.value = 1.0 raises SIGSEGV inside the FMU, 2.0 sleeps forever
+    (evaluation.timeout 5 s). Through LocalExecutor(config, workers=2).map: the crash is `failed`
+    ('worker process died (killed by SIGSEGV)'), the hang `failed` ('timed out after 5 s'), the two
+    others ok with the objectives of an in-process evaluation of the same design (reference,
+    exactly); both bad workers were replaced and the executor still evaluates afterwards."""
+    config, _ = read_optimize_config(CRASH)
+    ok1, crash, ok2, hang = (np.array([0.5, 2.0e5]), np.array([1.0, 2.0e5]), np.array([0.25, 1.5e5]),
+                             np.array([2.0, 2.0e5]))
+    evaluator = make_evaluator(config)
+    expected = {k: evaluate_design(evaluator, x)["objectives"] for k, x in ((0, ok1), (2, ok2))}
+    evaluator.close()
+    assert all(v is not None for v in expected.values())
+
+    executor = LocalExecutor(config, workers=2)
+    try:
+        results: dict[int, dict] = {}
+        started = time.perf_counter()
+        executor.map([ok1, crash, ok2, hang], results.__setitem__)
+        elapsed = time.perf_counter() - started
+        assert sorted(results) == [0, 1, 2, 3]
+        assert results[0]["status"] == results[2]["status"] == "ok"
+        assert results[0]["objectives"] == expected[0] and results[2]["objectives"] == expected[2]
+        assert results[1]["status"] == "failed"
+        assert results[1]["reason"] == "worker process died (killed by SIGSEGV)"
+        assert results[1]["x"] == [1.0, 2.0e5] and results[1]["objectives"] is None
+        assert results[3]["status"] == "failed"
+        assert results[3]["reason"] == "timed out after 5 s"
+        assert results[3]["wall_time"] == 5.0
+        assert executor.replaced == 2 and executor.n_workers == 2
+        assert elapsed < 60.0
+
+        later: dict[int, dict] = {}
+        executor.map([ok2, np.array([0.75, 2.5e5])], later.__setitem__)
+        assert later[0]["objectives"] == expected[2]
+        assert later[1]["status"] == "ok"
+        pid = lambda record: int(record["worker"].rsplit(":", 1)[1])  # noqa: E731 ('HOST:PID', 'local:PID')
+        dead = {pid(results[1]), pid(results[3])}
+        assert len(dead) == 2 and not dead & {pid(later[0]), pid(later[1])}  # the replacements ran these
+    finally:
+        executor.close()
+
+
+@pytest.fixture(scope="module")
+def two_generations(fmus, tmp_path_factory) -> Path:  # noqa: ARG001
+    """passive_small.yaml for 2 generations with a tip-over limit (body.roll within +-0.22 rad, so the
+    slope test of soft designs fails) and a tighter slope constraint (some designs infeasible)."""
+    out = tmp_path_factory.mktemp("optimize") / "two_generations"
+    assert optimize(PASSIVE, "--out", out, "--workers", "2", "--set", "algorithm.n_gen=2",
+                    "--set", LIMITS, "--set", CONSTRAINT) == 0
+    return out
+
+
+def test_failed_simulation_is_recorded_and_infeasible(two_generations):
+    """A design whose simulation fails (the machine leaves the body.roll limits on the slope) is in
+    the archive as failed with the simulator's reason, is infeasible for pymoo (CV > 0 in the
+    checkpointed population, as is an infeasible one, and only they), and is not in pareto.csv;
+    nor is any infeasible design."""
+    rows = records(two_generations / "evaluations.sqlite")
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert failed, "the limit was meant to fail some designs"
+    for r in failed:
+        assert r["reason"].startswith("slope test: body.roll left its limits [-0.22, 0.22]"), r["reason"]
+        assert r["objectives"] is None and r["constraints"] is None
+    front = pd.read_csv(two_generations / "pareto.csv")
+    names = [v for v in front.columns if v.startswith(("k_", "c_"))]
+    assert len(names) == 6
+    status_of = {design_key(r["x"]): r["status"] for r in rows}
+    assert all(status_of[design_key(x)] == "ok" for x in front[names].to_numpy())
+    assert (front["constraint_slope_load_transfer"] <= 0.150).all()
+
+    with open(two_generations / "checkpoint.pkl", "rb") as f:
+        algorithm = pickle.load(f).algorithm
+    judged = [status_of[design_key(individual.X)] for individual in algorithm.pop]
+    for individual, status in zip(algorithm.pop, judged):
+        assert (individual.CV[0] > 0.0) == (status != "ok"), status
+    assert "failed" in judged or "failed" in status_of.values()
+    for individual in algorithm.opt:
+        assert status_of[design_key(individual.X)] == "ok"
+
+
+# ---- 4. Dask --------------------------------------------------------------------------------------
+
+def test_dask_cluster_gives_the_local_results(reference, tmp_path):
+    """passive_small.yaml through `--scheduler` on a real LocalCluster (loopback, 2 worker processes,
+    no retries). Reference: the local run. Both Dask workers evaluated designs; the archive holds the
+    same designs with the same results, and pareto.csv is byte-identical."""
+    import dask
+    from distributed import LocalCluster
+
+    out = tmp_path / "dask"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None) as cluster:
+            workers = set(cluster.scheduler_info["workers"])
+            assert optimize(PASSIVE, "--out", out, "--scheduler", cluster.scheduler_address) == 0
+    rows = records(out / "evaluations.sqlite")
+    used = {r["worker"] for r in rows}
+    assert used == workers and len(workers) == 2
+    expected = {r["design_key"]: r for r in records(reference / "evaluations.sqlite")}
+    assert {r["design_key"] for r in rows} == set(expected)
+    for r in rows:
+        ref = expected[r["design_key"]]
+        assert (r["objectives"], r["constraints"], r["status"]) == \
+               (ref["objectives"], ref["constraints"], ref["status"])
+    assert (out / "pareto.csv").read_text() == (reference / "pareto.csv").read_text()
+    run = json.loads((out / "run.json").read_text())
+    assert run["scheduler"].startswith("tcp://127.0.0.1:") and run["workers"] == 2
+
+
+def test_dask_scheduler_that_does_not_answer(tmp_path, capsys):
+    """--scheduler on a loopback port nobody listens on: exit 2 within about 10 s (the connect
+    timeout), a message saying how to start one, and no result folder."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "nowhere"
+    started = time.perf_counter()
+    assert optimize(ZDT1, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}") == 2
+    elapsed = time.perf_counter() - started
+    err = capsys.readouterr().err
+    assert f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answered within 10 s" in err
+    assert "dask scheduler" in err
+    assert elapsed < 15.0, elapsed
+    assert not out.exists()
+
+
+# ---- 5. bad input: exit 2, nothing written ---------------------------------------------------------
+
+def _variant(tmp_path: Path, variables: list[dict]) -> Path:
+    path = tmp_path / "variant.yaml"
+    path.write_text(yaml.safe_dump({"include": str(PASSIVE), "variables": variables}))
+    return path
+
+
+@pytest.mark.parametrize("lower, upper", [(350000.0, 50000.0), (200000.0, 200000.0)])
+def test_bounds_lower_not_below_upper(tmp_path, capsys, lower, upper):
+    config = _variant(tmp_path, [{"name": "k_front", "lower": lower, "upper": upper, "drives": ["susp.k_front"]}])
+    out = tmp_path / "out"
+    assert optimize(config, "--out", out) == 2
+    err = capsys.readouterr().err
+    assert f"variable 'k_front': lower {lower} must be below upper {upper}" in err
+    assert str(config) in err
+    assert not out.exists()
+
+
+def test_variable_driving_an_unknown_parameter(tmp_path, capsys, fmus):  # noqa: ARG001
+    config = _variant(tmp_path, [{"name": "k", "lower": 1.0, "upper": 2.0, "drives": ["susp.k_frnt"]}])
+    out = tmp_path / "out"
+    assert optimize(config, "--out", out) == 2
+    err = capsys.readouterr().err
+    assert "'k' drives 'susp.k_frnt': susp has no parameter 'k_frnt' (did you mean 'k_front'?)" in err
+    assert not out.exists()
+    config = _variant(tmp_path, [{"name": "k", "lower": 1.0, "upper": 2.0, "drives": ["sups.k_front"]}])
+    assert optimize(config, "--out", out) == 2
+    assert "unknown component 'sups' (did you mean 'susp'?)" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_objective_that_is_not_a_metric(tmp_path, capsys, fmus):  # noqa: ARG001
+    out = tmp_path / "out"
+    assert optimize(PASSIVE, "--out", out, "--set", "objectives=[a_v, tire_force_rms]") == 2
+    err = capsys.readouterr().err
+    assert "objectives.1: 'tire_force_rms' is not a metric (did you mean 'tire_force_rms_sum'?)" in err
+    assert not out.exists()
+
+
+def test_out_folder_not_empty_without_resume(tmp_path, capsys):
+    out = tmp_path / "used"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    before = snapshot(out)
+    assert optimize(ZDT1, "--out", out) == 2
+    assert "folder exists and is not empty (use --resume" in capsys.readouterr().err
+    assert snapshot(out) == before
+
+
+# ---- 6. a two-generation XT28 optimization end to end ----------------------------------------------
+
+def test_two_generation_xt28_optimization_outputs(two_generations):
+    """The folder of a 2-generation passive_track optimization (pop 6, 8 s of track): every output
+    is there and consistent with the archive; the archive is in WAL mode; run.json has the statuses,
+    the evaluation rate and the time split."""
+    out = two_generations
+    for name in ("pareto.csv", "hypervolume.csv", "pareto.png", "hypervolume.png", "config.yaml", "run.json",
+                 "evaluations.sqlite", "checkpoint.pkl"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    for name in ("pareto.png", "hypervolume.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob(".*tmp*")), "a temporary file was left behind"
+
+    with sqlite3.connect(out / "evaluations.sqlite") as connection:
+        assert connection.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    rows = records(out / "evaluations.sqlite")
+    assert len(rows) == 2 * POP
+    assert [sum(1 for r in rows if r["generation"] == g) for g in (1, 2)] == [POP, POP]
+    counts = {s: sum(1 for r in rows if r["status"] == s) for s in ("ok", "infeasible", "failed")}
+    assert sum(counts.values()) == 2 * POP and min(counts.values()) >= 1, counts
+
+    run = json.loads((out / "run.json").read_text())
+    assert run["statuses"] == counts
+    assert run["generations"] == 2 and run["evaluations"] == 2 * POP
+    assert run["stop_reason"] == "n_gen reached" and run["workers"] == 2 and run["workers_replaced"] == 0
+    assert run["simulated_this_session"] == 2 * POP and run["seed"] == 1
+    seconds = run["seconds"]
+    assert set(seconds) == {"evaluations", "algorithm", "total"}
+    assert 0.0 < seconds["evaluations"] and 0.0 < seconds["algorithm"]
+    assert seconds["evaluations"] + seconds["algorithm"] <= seconds["total"]
+    assert run["evaluations_per_second"] == pytest.approx(2 * POP / seconds["total"])
+    assert run["mean_evaluation_seconds"] > 0.0
+
+    saved = yaml.safe_load((out / "config.yaml").read_text())
+    assert saved["optimization"]["algorithm"]["n_gen"] == 2
+    assert saved["base"]["experiment"]["stop"] == 8.0
+    assert saved["base"]["experiment"]["limits"]["body.roll"] == [-0.22, 0.22]
+
+    hv = pd.read_csv(out / "hypervolume.csv")
+    assert list(hv["generation"]) == [1, 2] and list(hv["evaluations"]) == [POP, 2 * POP]
+    assert np.all(np.diff(hv["hypervolume"]) >= 0.0)
+
+    front = assert_front_is_non_dominated(out, ["a_v", "tire_force_rms_sum"])
+    assert 1 <= len(front) <= counts["ok"]
+    assert list(front.columns[:6]) == ["k_front", "k_middle", "k_rear", "c_front", "c_middle", "c_rear"]
+
+
+def test_worker_that_cannot_load_the_problem(tmp_path, capsys):
+    """zdt1.yaml with a function that does not import: the workers refuse at start; exit 2 naming
+    it, and no result folder (the executor starts before anything is written)."""
+    out = tmp_path / "out"
+    assert optimize(ZDT1, "--out", out, "--set", "function=orchestrator.optimize.test_problems:zdt9") == 2
+    err = capsys.readouterr().err
+    assert "worker could not load the problem" in err
+    assert "cannot import 'orchestrator.optimize.test_problems:zdt9'" in err
+    assert not out.exists()
