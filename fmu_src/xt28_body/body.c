@@ -26,7 +26,6 @@
 /* Index of the first generalized speed in the state vector. */
 #define U0 NDOF
 /* Compact Jacobian: 6 chassis columns plus the body's own arm column. */
-#define NCOL 7
 
 /** Axle of wheel w (0 front, 1 middle, 2 rear) and its side (+1 left, -1 right). */
 static int wheel_axle(int w) { return w / 2; }
@@ -212,23 +211,6 @@ static void body_pose(const BodyModel *m, const double *state, int index, BodyPo
 }
 
 /** Generalized-speed index of compact column j for a body/point on arm `arm` (-1: none). */
-static int column_dof(int j, int arm) { return (j < 6) ? j : 6 + arm; }
-static int column_count(int arm) { return (arm < 0) ? 6 : NCOL; }
-
-/** Velocity Jacobian (chassis axes) of a point at r with dr/dalpha on arm `arm`. */
-static void linear_jacobian(const double R[3][3], const double r[3], const double dr[3],
-                            int arm, double J[3][NCOL])
-{
-    memset(J, 0, sizeof(double) * 3 * NCOL);
-    for (int k = 0; k < 3; k++)
-        for (int j = 0; j < 3; j++) J[k][j] = R[j][k];       /* R^T */
-    J[0][4] = r[2];  J[0][5] = -r[1];                        /* -skew(r) */
-    J[1][3] = -r[2]; J[1][5] = r[0];
-    J[2][3] = r[1];  J[2][4] = -r[0];
-    if (arm >= 0)
-        for (int k = 0; k < 3; k++) J[k][6] = dr[k];
-}
-
 /** Arm rate of the body's own arm (0 for the chassis). */
 static double own_arm_rate(const double *state, int arm)
 {
@@ -248,19 +230,49 @@ static void body_velocity(const ChassisState *cs, const BodyPose *b, const doubl
 
 /* ------------------------------------------------------------------ assembly */
 
-/** Adds m Jv^T Jv (upper triangle and mirror) to M. */
-static void add_linear_inertia(const BodyPose *b, const double Jv[3][NCOL], double M[NDOF][NDOF])
+/** Adds m Jv^T Jv to M in closed form. With Jv = [R^T | S | dr] (S = -skew(r), dr on the body's
+ *  arm column): m R R^T = m I, m R S, m R dr, m S^T S = m (|r|^2 I - r r^T), m S^T dr = m r x dr,
+ *  m |dr|^2. The same numbers as the generic product, at a fraction of its cost. */
+static void add_linear_inertia(const BodyPose *b, const double R[3][3], double M[NDOF][NDOF])
 {
-    int ncol = column_count(b->arm);
-    for (int j = 0; j < ncol; j++) {
-        int dj = column_dof(j, b->arm);
-        for (int l = j; l < ncol; l++) {
-            int dl = column_dof(l, b->arm);
-            double sum = b->mass * (Jv[0][j] * Jv[0][l] + Jv[1][j] * Jv[1][l] + Jv[2][j] * Jv[2][l]);
-            M[dj][dl] += sum;
-            if (dl != dj) M[dl][dj] += sum;
+    const double *r = b->r, m = b->mass;
+    const double S[3][3] = {{0.0, r[2], -r[1]}, {-r[2], 0.0, r[0]}, {r[1], -r[0], 0.0}};
+    double rr = dot(r, r);
+    for (int i = 0; i < 3; i++) {
+        M[i][i] += m;
+        for (int j = 0; j < 3; j++) {
+            double RS = R[i][0] * S[0][j] + R[i][1] * S[1][j] + R[i][2] * S[2][j];
+            M[i][3 + j] += m * RS;
+            M[3 + j][i] += m * RS;
+            M[3 + i][3 + j] += m * ((i == j ? rr : 0.0) - r[i] * r[j]);
         }
     }
+    if (b->arm >= 0) {
+        int da = 6 + b->arm;
+        double Rdr[3], rxdr[3];
+        mat_vec(R, b->dr, Rdr);
+        cross(r, b->dr, rxdr);
+        for (int k = 0; k < 3; k++) {
+            M[k][da] += m * Rdr[k];
+            M[da][k] += m * Rdr[k];
+            M[3 + k][da] += m * rxdr[k];
+            M[da][3 + k] += m * rxdr[k];
+        }
+        M[da][da] += m * dot(b->dr, b->dr);
+    }
+}
+
+/** Adds Jv^T f to Q: R f on the translation, r x f on the rotation, dr . f on the arm. */
+static void add_linear_force(const BodyPose *b, const double R[3][3], const double f[3], double Q[NDOF])
+{
+    double Rf[3], rxf[3];
+    mat_vec(R, f, Rf);
+    cross(b->r, f, rxf);
+    for (int k = 0; k < 3; k++) {
+        Q[k] += Rf[k];
+        Q[3 + k] += rxf[k];
+    }
+    if (b->arm >= 0) Q[6 + b->arm] += dot(b->dr, f);
 }
 
 /** Adds Jw^T I Jw to M, with Jw = [0 | I3 | (0, rel, 0)]. */
@@ -283,14 +295,10 @@ static void add_rotational_inertia(const BodyPose *b, double M[NDOF][NDOF])
 static void add_body(const ChassisState *cs, const BodyPose *b, const double *state,
                      double M[NDOF][NDOF], double Q[NDOF])
 {
-    double Jv[3][NCOL];
     double rate = own_arm_rate(state, b->arm);
     double v_rel[3], wxr[3], a_bias[3], cor[3], w_b[3], v_b[3], Iw[3], gyro[3];
     double alpha_bias[3], rel_w[3] = {0.0, b->rel_rate_y * rate, 0.0};
     double force[3], torque[3];
-    int ncol = column_count(b->arm);
-
-    linear_jacobian(cs->R, b->r, b->dr, b->arm, Jv);
     for (int k = 0; k < 3; k++) v_rel[k] = b->dr[k] * rate;
     cross(cs->omega, b->r, wxr);
     cross(cs->omega, wxr, a_bias);
@@ -305,11 +313,10 @@ static void add_body(const ChassisState *cs, const BodyPose *b, const double *st
         force[k] = b->mass * (cs->grav_c[k] - a_bias[k]);
         torque[k] = -(torque[k] + gyro[k]);
     }
-    for (int j = 0; j < ncol; j++)
-        Q[column_dof(j, b->arm)] += Jv[0][j] * force[0] + Jv[1][j] * force[1] + Jv[2][j] * force[2];
+    add_linear_force(b, cs->R, force, Q);
     for (int k = 0; k < 3; k++) Q[3 + k] += torque[k];
     if (b->arm >= 0) Q[6 + b->arm] += b->rel_rate_y * torque[1];
-    add_linear_inertia(b, Jv, M);
+    add_linear_inertia(b, cs->R, M);
     add_rotational_inertia(b, M);
 }
 
