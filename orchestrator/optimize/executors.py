@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import multiprocessing as mp
 import signal
+import socket
 import time
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable
@@ -68,7 +69,7 @@ class _Worker:
 
     @property
     def name(self) -> str:
-        return f"local:{self.process.pid}"
+        return f"{socket.gethostname()}:{self.process.pid}"  # as evaluation.worker_name() inside it
 
     def wait_ready(self) -> None:
         if not self.connection.poll(WORKER_START_TIMEOUT):
