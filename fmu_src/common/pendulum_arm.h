@@ -45,4 +45,24 @@ static inline double arm_vertical_force_from_actuator(const ArmGeometry *g, doub
     return -f_act * arm_actuator_lever(g, alpha) / arm_vertical_lever(g, alpha);
 }
 
+/* Why the geometry cannot carry a wheel at arm angle alpha (no actuator length or lever, or the arm
+ * vertical so that it has no vertical lever), or NULL when it can. */
+static inline const char *arm_geometry_problem(const ArmGeometry *g, double alpha) {
+    if (!(arm_actuator_length(g, alpha) > 0.0) || fabs(arm_actuator_lever(g, alpha)) < 1e-9)
+        return "the actuator has no length or no lever";
+    if (fabs(cos(alpha)) < 1e-6) return "the arm is vertical (no vertical lever)";
+    return 0;
+}
+
+/* Check the geometry of a model with the usual arm parameters; a message naming them when it fails. */
+#define ARM_GEOMETRY_CHECK(m, g, alpha)                                                             \
+    do {                                                                                            \
+        const char *arm_problem_ = arm_geometry_problem(&(g), (alpha));                           \
+        if (arm_problem_)                                                                           \
+            return model_error((m), "%s: arm geometry (arm_eye_distance %g m, arm_mount_distance %g m, " \
+                               "arm_mount_angle %g rad) at arm_mean_angle = %g rad: %s",           \
+                               MODEL_IDENTIFIER, (g).eye_distance, (g).mount_distance,            \
+                               (g).mount_angle, (alpha), arm_problem_);                            \
+    } while (0)
+
 #endif

@@ -37,14 +37,7 @@ fmi2Status model_update(ModelInstance *m) {
 fmi2Status model_setup(ModelInstance *m) {
     ArmGeometry g = geometry(m);
     double a0 = m->r[R_arm_mean_angle];
-    if (!(arm_actuator_length(&g, a0) > 0.0) || fabs(arm_actuator_lever(&g, a0)) < 1e-9) {
-        return model_error(m, "arm geometry (eye %g m, mount %g m, angle %g rad) gives no actuator "
-                           "lever at the mean angle %g rad", g.eye_distance, g.mount_distance,
-                           g.mount_angle, a0);
-    }
-    if (fabs(cos(a0)) < 1e-6) {
-        return model_error(m, "arm_mean_angle = %g rad puts the arm vertical (no vertical lever)", a0);
-    }
+    ARM_GEOMETRY_CHECK(m, g, a0);
     return model_update(m);
 }
 
