@@ -65,6 +65,21 @@ vehicle:
     Izz:   {value: 110606.0,  unit: kg.m2, source: "computed (sprung_components)"}
     Ixz:   {value: 9025.6,    unit: kg.m2, source: "computed (sprung_components; product of inertia -sum m dx dz)"}
 
+  # Per-wheel shares used by quarter-vehicle views (the controllers' tire-force estimate, the
+  # one-corner test body).
+  quarter_vehicle:
+    unsprung_mass: {value: 1169.71,   unit: kg, source: "computed (arm.mass + wheel.mass)"}
+    sprung_mass:   {value: 3664.9998, unit: kg, source: "computed (chassis.mass / 6; the static share is not equal per wheel: estimate)"}
+
+  # Distances of each unit from the chassis centre of mass, as the levelling term of the L-EGH law
+  # uses them (l_x positive ahead of the centre of mass, l_y positive on the right side).
+  controller_levers:
+    x_front:  {value: 3.4672,  unit: m, source: "computed (layout.axle_x_front - chassis.cm_x)"}
+    x_middle: {value: -0.2328, unit: m, source: "computed (layout.axle_x_middle - chassis.cm_x)"}
+    x_rear:   {value: -2.5828, unit: m, source: "computed (layout.axle_x_rear - chassis.cm_x)"}
+    y_left:   {value: -1.175,  unit: m, source: "computed (-layout.track / 2)"}
+    y_right:  {value: 1.175,   unit: m, source: "computed (layout.track / 2)"}
+
   # Component build-up of the sprung mass. Masses: thesis Appendix A ("weight + distributed" column);
   # positions (x, z of the component's centre in the design pose) and box sizes: estimates.
   sprung_components:

@@ -69,3 +69,20 @@ def test_design_hub_height_and_clearance_are_consistent():
     clearance = (tire["design_hub_height"]["value"] - arm["length"]["value"] * math.sin(arm["mean_angle"]["value"])
                  - arm["underside_below_pivot"]["value"])
     assert clearance == pytest.approx(0.712, abs=1e-3)  # thesis Table 2
+
+
+def test_controller_levers_are_the_unit_distances_from_the_centre_of_mass():
+    data = load_vehicle()
+    layout, cm_x = data["layout"], data["chassis"]["cm_x"]["value"]
+    levers = data["controller_levers"]
+    for axle in ("front", "middle", "rear"):
+        assert levers[f"x_{axle}"]["value"] == pytest.approx(layout[f"axle_x_{axle}"]["value"] - cm_x, abs=1e-4)
+    assert levers["y_left"]["value"] == pytest.approx(-layout["track"]["value"] / 2)
+    assert levers["y_right"]["value"] == pytest.approx(layout["track"]["value"] / 2)
+
+
+def test_quarter_vehicle_shares():
+    data = load_vehicle()
+    shares = data["quarter_vehicle"]
+    assert shares["unsprung_mass"]["value"] == pytest.approx(data["arm"]["mass"]["value"] + data["wheel"]["mass"]["value"])
+    assert shares["sprung_mass"]["value"] == pytest.approx(data["chassis"]["mass"]["value"] / 6, rel=1e-6)

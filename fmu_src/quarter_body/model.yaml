@@ -12,7 +12,7 @@ model_exchange: false
 sources: [model.c]
 variables:
   # ---- parameters
-  - {name: sprung_mass, type: Real, causality: parameter, unit: kg, start: 3665.0, min: 1.0e-3,
+  - {name: sprung_mass, type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.sprung_mass", min: 1.0e-3,
      description: "Sprung mass m_s; default the per-wheel share of the chassis, xt28 chassis.mass / 6 = 21990 / 6 (estimate: the real share differs per axle)"}
   - {name: arm_mass, type: Real, causality: parameter, unit: kg, start: "xt28:arm.mass", min: 1.0e-3,
      description: "Pendulum-arm mass, moving with the wheel (unsprung mass m_u = arm_mass + wheel_mass)"}

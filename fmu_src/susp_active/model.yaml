@@ -52,22 +52,22 @@ variables:
      description: "Levelling stiffness, middle axle (default as front)"}
   - {name: k_l_rear,   type: Real, causality: parameter, unit: N/m, start: 12600.0, min: 0.0, max: 1.0e7,
      description: "Levelling stiffness, rear axle (default as front)"}
-  - {name: lever_x_front,  type: Real, causality: parameter, unit: m, start: 3.4672,
+  - {name: lever_x_front,  type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_front",
      description: "l_x of the front units: axle x - chassis CoM x = 0 - (-3.4672) (xt28 layout.axle_x_front, chassis.cm_x); positive ahead of the CoM"}
-  - {name: lever_x_middle, type: Real, causality: parameter, unit: m, start: -0.2328,
+  - {name: lever_x_middle, type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_middle",
      description: "l_x of the middle units: -3.70 - (-3.4672)"}
-  - {name: lever_x_rear,   type: Real, causality: parameter, unit: m, start: -2.5828,
+  - {name: lever_x_rear,   type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_rear",
      description: "l_x of the rear units: -6.05 - (-3.4672)"}
-  - {name: lever_y_left,   type: Real, causality: parameter, unit: m, start: -1.175,
+  - {name: lever_y_left,   type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.y_left",
      description: "l_y of the left units = -y = -track / 2 (xt28 layout.track 2.35 m); the sign makes k_l l_y sin(roll) pull a raised (left-up, roll > 0) side down"}
-  - {name: lever_y_right,  type: Real, causality: parameter, unit: m, start: 1.175,
+  - {name: lever_y_right,  type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.y_right",
      description: "l_y of the right units = -y = +track / 2"}
   # ---- tire-deflection estimator (thesis Eq. 30/32 + inversion of the tire's own law)
-  - {name: unsprung_mass_front,  type: Real, causality: parameter, unit: kg, start: 1169.71, min: 1.0e-3,
+  - {name: unsprung_mass_front,  type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, front: arm + wheel = 452 + 717.71 kg (xt28 arm.mass + wheel.mass)"}
-  - {name: unsprung_mass_middle, type: Real, causality: parameter, unit: kg, start: 1169.71, min: 1.0e-3,
+  - {name: unsprung_mass_middle, type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, middle"}
-  - {name: unsprung_mass_rear,   type: Real, causality: parameter, unit: kg, start: 1169.71, min: 1.0e-3,
+  - {name: unsprung_mass_rear,   type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, rear"}
   - {name: tire_stiffness, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.stiffness", min: 1.0,
      description: "k_t of the tire law the estimator inverts"}
