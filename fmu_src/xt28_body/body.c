@@ -104,24 +104,36 @@ static void rotation_zyx(double yaw, double pitch, double roll, double R[3][3])
 
 /* ------------------------------------------------------------------ arm geometry */
 
-/** Arm direction d(alpha) = (s cos a, 0, sin a) and its first and second alpha-derivatives. */
-static void arm_direction(double s, double alpha, double d[3], double dd[3], double ddd[3])
+/** Arm direction d(alpha) = (s cos a, 0, sin a) and its first and second alpha-derivatives, from
+ *  c = cos(alpha) and sn = sin(alpha) (computed once per arm and derivative evaluation). */
+static void arm_direction_cs(double s, double c, double sn, double d[3], double dd[3], double ddd[3])
 {
-    double c = cos(alpha), sn = sin(alpha);
     d[0] = s * c;      d[1] = 0.0; d[2] = sn;
     dd[0] = -s * sn;   dd[1] = 0.0; dd[2] = c;
     ddd[0] = -s * c;   ddd[1] = 0.0; ddd[2] = -sn;
 }
 
-/** Actuator length l (m) and dl/dalpha (m/rad): l^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha). */
-static void actuator_length(const double *p, double alpha, double *length, double *dlength)
+static void arm_direction(double s, double alpha, double d[3], double dd[3], double ddd[3])
+{
+    arm_direction_cs(s, cos(alpha), sin(alpha), d, dd, ddd);
+}
+
+/** Actuator length l (m) and dl/dalpha (m/rad): l^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha), from
+ *  cos/sin of alpha and of gamma0 (cos(g0 - a) = cg cA + sg sA, sin(g0 - a) = sg cA - cg sA). */
+static void actuator_length_cs(const double *p, double cos_g0, double sin_g0, double c, double sn,
+                               double *length, double *dlength)
 {
     double a = p[BP_ARM_EYE_DISTANCE], b = p[BP_ARM_MOUNT_DISTANCE];
-    double gamma = p[BP_ARM_MOUNT_ANGLE] - alpha;
-    double l2 = a * a + b * b - 2.0 * a * b * cos(gamma);
+    double l2 = a * a + b * b - 2.0 * a * b * (cos_g0 * c + sin_g0 * sn);
     double l = sqrt(l2 > 0.0 ? l2 : 0.0);
     *length = l;
-    *dlength = (l > 0.0) ? -a * b * sin(gamma) / l : 0.0;
+    *dlength = (l > 0.0) ? -a * b * (sin_g0 * c - cos_g0 * sn) / l : 0.0;
+}
+
+static void actuator_length(const double *p, double alpha, double *length, double *dlength)
+{
+    actuator_length_cs(p, cos(p[BP_ARM_MOUNT_ANGLE]), sin(p[BP_ARM_MOUNT_ANGLE]), cos(alpha), sin(alpha),
+                       length, dlength);
 }
 
 void body_actuator_length(const BodyModel *model, double alpha, double *length,
@@ -131,16 +143,22 @@ void body_actuator_length(const BodyModel *model, double alpha, double *length,
 }
 
 /** Hub position (chassis-CoM-relative, chassis axes) and its alpha-derivatives. */
-static void hub_position(const BodyModel *m, int w, double alpha, double r[3], double dr[3],
-                         double ddr[3])
+static void hub_position_cs(const BodyModel *m, int w, double c, double sn, double r[3], double dr[3],
+                            double ddr[3])
 {
     double d[3], dd[3], ddd[3];
-    arm_direction(m->arm_direction[w], alpha, d, dd, ddd);
+    arm_direction_cs(m->arm_direction[w], c, sn, d, dd, ddd);
     for (int k = 0; k < 3; k++) {
         r[k] = m->pivot[w][k] + m->arm_length * d[k];
         dr[k] = m->arm_length * dd[k];
         ddr[k] = m->arm_length * ddd[k];
     }
+}
+
+static void hub_position(const BodyModel *m, int w, double alpha, double r[3], double dr[3],
+                         double ddr[3])
+{
+    hub_position_cs(m, w, cos(alpha), sin(alpha), r, dr, ddr);
 }
 
 /* ------------------------------------------------------------------ bodies and Jacobians */
@@ -162,6 +180,10 @@ typedef struct {
     double omega[3];     /* chassis angular velocity, chassis axes, rad/s */
     double vel_c[3];     /* chassis CoM velocity, chassis axes, m/s */
     double grav_c[3];    /* gravitational acceleration, chassis axes, m/s2 */
+    double cos_arm[NW];  /* cos and sin of each arm angle, computed once per evaluation */
+    double sin_arm[NW];
+    double cos_mount;    /* cos and sin of the actuator law's gamma0 */
+    double sin_mount;
 } ChassisState;
 
 static void chassis_state(const BodyModel *m, const double *state, ChassisState *cs)
@@ -171,6 +193,12 @@ static void chassis_state(const BodyModel *m, const double *state, ChassisState 
     memcpy(cs->omega, state + U0 + 3, sizeof cs->omega);
     mat_t_vec(cs->R, state + U0, cs->vel_c);
     mat_t_vec(cs->R, g_global, cs->grav_c);
+    for (int w = 0; w < NW; w++) {
+        cs->cos_arm[w] = cos(state[6 + w]);
+        cs->sin_arm[w] = sin(state[6 + w]);
+    }
+    cs->cos_mount = cos(m->param[BP_ARM_MOUNT_ANGLE]);
+    cs->sin_mount = sin(m->param[BP_ARM_MOUNT_ANGLE]);
 }
 
 static void chassis_pose(const BodyModel *m, BodyPose *b)
@@ -181,13 +209,13 @@ static void chassis_pose(const BodyModel *m, BodyPose *b)
     b->arm = -1;
 }
 
-/** Arm unit w (arm + wheel as one rigid body) at arm angle alpha. */
-static void arm_unit_pose(const BodyModel *m, int w, double alpha, BodyPose *b)
+/** Arm unit w (arm + wheel as one rigid body) at the arm angle whose cos and sin are c, sn. */
+static void arm_unit_pose(const BodyModel *m, int w, double c, double sn, BodyPose *b)
 {
     double d[3], dd[3], ddd[3], n[3];
     const double y[3] = {0.0, 1.0, 0.0};
     double s = m->arm_direction[w];
-    arm_direction(s, alpha, d, dd, ddd);
+    arm_direction_cs(s, c, sn, d, dd, ddd);
     cross(d, y, n);
     b->mass = m->unit_mass;
     for (int k = 0; k < 3; k++) {
@@ -204,10 +232,10 @@ static void arm_unit_pose(const BodyModel *m, int w, double alpha, BodyPose *b)
     b->arm = w;
 }
 
-static void body_pose(const BodyModel *m, const double *state, int index, BodyPose *b)
+static void body_pose(const BodyModel *m, const ChassisState *cs, int index, BodyPose *b)
 {
     if (index == 0) chassis_pose(m, b);
-    else arm_unit_pose(m, index - 1, state[6 + index - 1], b);
+    else arm_unit_pose(m, index - 1, cs->cos_arm[index - 1], cs->sin_arm[index - 1], b);
 }
 
 /** Generalized-speed index of compact column j for a body/point on arm `arm` (-1: none). */
@@ -326,7 +354,8 @@ static void add_hub_force(const BodyModel *m, const ChassisState *cs, const doub
                           int w, const double F[3], double Q[NDOF])
 {
     double r[3], dr[3], ddr[3], F_global[3], moment[3];
-    hub_position(m, w, state[6 + w], r, dr, ddr);
+    (void)state;
+    hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
     mat_vec(cs->R, F, F_global);
     cross(r, F, moment);
     for (int k = 0; k < 3; k++) {
@@ -348,7 +377,8 @@ static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const
         mat_t_vec(cs->R, tire_global, F);
         F[0] += drive;
         add_hub_force(m, cs, state, w, F, Q);
-        actuator_length(p, state[6 + w], &length, &dlength);
+        actuator_length_cs(p, cs->cos_mount, cs->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length,
+                           &dlength);
         Q[6 + w] += inputs[w] * dlength;
     }
 }
@@ -362,7 +392,7 @@ static void assemble(const BodyModel *m, const double *state, const double *inpu
     chassis_state(m, state, cs);
     for (int i = 0; i < NBODY; i++) {
         BodyPose b;
-        body_pose(m, state, i, &b);
+        body_pose(m, cs, i, &b);
         add_body(cs, &b, state, M, Q);
     }
     add_applied_forces(m, cs, state, inputs, Q);
@@ -437,7 +467,7 @@ static void accelerations(const BodyModel *m, const ChassisState *cs, const doub
     for (int w = 0; w < NW; w++) {
         double r[3], dr[3], ddr[3], a[3], cor[3], v_rel[3], a_global[3];
         double rate = state[U0 + 6 + w];
-        hub_position(m, w, state[6 + w], r, dr, ddr);
+        hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
         chassis_point_acceleration(cs, acc_c, du + 3, r, a);
         for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
         cross(cs->omega, v_rel, cor);
@@ -532,7 +562,7 @@ static void energy_and_momentum(const BodyModel *m, const ChassisState *cs,
     *energy = 0.0;
     for (int i = 0; i < NBODY; i++) {
         double Iw[3], r_g[3];
-        body_pose(m, state, i, &b[i]);
+        body_pose(m, cs, i, &b[i]);
         body_velocity(cs, &b[i], state, v[i], w[i]);
         mat_vec(b[i].inertia, w[i], Iw);
         mat_vec(cs->R, b[i].r, r_g);
