@@ -7,6 +7,7 @@ there. Each FMU file is unpacked once per process (keyed by path, size and modif
 
 from __future__ import annotations
 
+import atexit
 import shutil
 import stat
 import tempfile
@@ -93,7 +94,24 @@ class UnpackedFmu:
         return result
 
 
-_cache: dict[tuple[str, int, int], UnpackedFmu] = {}
+_extracted: dict[tuple[str, int, int], Path] = {}
+_unpacked: dict[Path, "UnpackedFmu"] = {}
+
+
+def extract_once(archive: Path, prefix: str) -> Path:
+    """`archive` (an FMU or SSP) extracted safely into a temporary folder, once per process per file
+    version (path, size, modification time); the folders are removed at exit."""
+    status = archive.stat()
+    key = (str(archive), status.st_size, status.st_mtime_ns)
+    if key not in _extracted:
+        directory = Path(tempfile.mkdtemp(prefix=prefix))
+        try:
+            safe_extract(archive, directory)
+        except BaseException:
+            shutil.rmtree(directory, ignore_errors=True)
+            raise
+        _extracted[key] = directory
+    return _extracted[key]
 
 
 def unpack(fmu: Path) -> UnpackedFmu:
@@ -101,27 +119,19 @@ def unpack(fmu: Path) -> UnpackedFmu:
     fmu = Path(fmu).resolve()
     if not fmu.is_file():
         raise InputError(f"{fmu}: FMU file not found (run 'cosim build' to build the project's FMUs)")
-    status = fmu.stat()
-    key = (str(fmu), status.st_size, status.st_mtime_ns)
-    if key not in _cache:
-        directory = Path(tempfile.mkdtemp(prefix=f"cosim-{fmu.stem}-"))
-        try:
-            safe_extract(fmu, directory)
-        except BaseException:
-            shutil.rmtree(directory, ignore_errors=True)
-            raise
+    directory = extract_once(fmu, f"cosim-{fmu.stem}-")
+    if directory not in _unpacked:
         unpacked = UnpackedFmu(fmu, directory)
         unpacked.check_platform()
-        _cache[key] = unpacked
-    return _cache[key]
+        _unpacked[directory] = unpacked
+    return _unpacked[directory]
 
 
 def _cleanup() -> None:
-    for unpacked in _cache.values():
-        shutil.rmtree(unpacked.directory, ignore_errors=True)
-    _cache.clear()
+    for directory in _extracted.values():
+        shutil.rmtree(directory, ignore_errors=True)
+    _extracted.clear()
+    _unpacked.clear()
 
-
-import atexit  # noqa: E402  (registered once, after the cache exists)
 
 atexit.register(_cleanup)

@@ -45,12 +45,10 @@ folder removed at exit.
 
 from __future__ import annotations
 
-import atexit
 import json
 import math
 import os
 import re
-import shutil
 import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
@@ -61,7 +59,7 @@ from xml.etree import ElementTree as ET
 from orchestrator.config.loader import LoadedConfig, apply_override
 from orchestrator.config.schema import RunConfig, expand_wheels, parse_run_config, read_run_config
 from orchestrator.errors import InputError, did_you_mean
-from orchestrator.fmu.archive import safe_extract
+from orchestrator.fmu.archive import extract_once
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -276,33 +274,11 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
 
 # ---- read --------------------------------------------------------------------------------------
 
-_extracted: dict[tuple[str, int, int], Path] = {}
-
-
 def _extract(path: Path) -> Path:
     """The package extracted (once per process) into a temporary folder removed at exit."""
-    status = path.stat()
-    key = (str(path), status.st_size, status.st_mtime_ns)
-    if key not in _extracted:
-        if not zipfile.is_zipfile(path):
-            raise InputError(f"{path}: not an SSP (not a valid zip archive)")
-        directory = Path(tempfile.mkdtemp(prefix=f"cosim-ssp-{path.stem}-"))
-        try:
-            safe_extract(path, directory)
-        except BaseException:
-            shutil.rmtree(directory, ignore_errors=True)
-            raise
-        _extracted[key] = directory
-    return _extracted[key]
-
-
-def _cleanup() -> None:
-    for directory in _extracted.values():
-        shutil.rmtree(directory, ignore_errors=True)
-    _extracted.clear()
-
-
-atexit.register(_cleanup)
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"{path}: not an SSP (not a valid zip archive)")
+    return extract_once(path, f"cosim-ssp-{path.stem}-")
 
 
 def _parse_xml(ssp: Path, directory: Path, member: str) -> ET.Element:
