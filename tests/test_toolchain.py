@@ -158,6 +158,7 @@ def test_build_of_an_unknown_model_suggests_the_nearest():
         (lambda rows: [{k: v for k, v in rows[0].items() if k != "unit"}] + rows[1:], "variable 'stiffness': a Real needs a unit"),
         (lambda rows: [{**rows[0], "start": "xt28:tire.stifness"}] + rows[1:], "did you mean 'stiffness'"),
         (lambda rows: [{**rows[0], "start": -5.0}] + rows[1:], "start -5.0 is outside [1.0, None]"),
+        (lambda rows: [{**rows[0], "on_demand": True}] + rows[1:], "variable 'stiffness': on_demand: is for Real outputs"),
     ],
 )
 def test_wrong_model_table_is_rejected_naming_file_and_variable(tmp_path, mutate, expected):
@@ -222,3 +223,32 @@ def test_outputs_cannot_be_set(fmus, tmp_path):
         assert "variable 'tire_fz_fl' cannot be set now" in log.last_error()
     finally:
         slave.freeInstance()
+
+
+def test_on_demand_outputs_follow_every_step_and_input_change(fmus, tmp_path):
+    """road_window_* are computed only when read (model.yaml `on_demand: true`). Read at every step,
+    after an input change without a step, or only at the end, they equal what an eager computation
+    gives: the centre sample is road_z itself, and two instances read differently agree bit for bit."""
+    every, vr, _ = _slave(fmus["road"], tmp_path / "every")
+    last, _, _ = _slave(fmus["road"], tmp_path / "last")
+    window = [vr[f"road_window_{k}_fl"] for k in range(7)]
+    try:
+        for slave in (every, last):
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+            slave.exitInitializationMode()
+        for step in range(50):
+            x = 0.37 * step
+            for slave in (every, last):
+                slave.setReal([vr["hub_x_fl"]], [x])
+            centre, road_z = every.getReal([vr["road_window_3_fl"], vr["road_z_fl"]])
+            assert centre == road_z  # read after an input change, before the step
+            for slave in (every, last):
+                slave.doStep(currentCommunicationPoint=step * 1e-3, communicationStepSize=1e-3)
+            centre, road_z = every.getReal([vr["road_window_3_fl"], vr["road_z_fl"]])
+            assert centre == road_z
+        assert every.getReal(window) == last.getReal(window)
+        assert len(set(every.getReal(window))) > 1  # a real profile, not a flat default
+    finally:
+        every.freeInstance()
+        last.freeInstance()

@@ -103,12 +103,18 @@ static void set_start_values(ModelInstance *m) {
     m->outputs_stale = 1;
 }
 
+/* The model has just computed its outputs (all but the on-demand ones). */
+static void outputs_refreshed(ModelInstance *m) {
+    m->outputs_stale = 0;
+    m->on_demand_stale = 1;
+}
+
 static fmi2Status run_setup_if_needed(ModelInstance *m) {
     if (m->setup_needed) {
         fmi2Status status = model_setup(m); /* it frees or reuses what a previous setup left */
         if (status >= fmi2Error) return status;
         m->setup_needed = 0;
-        m->outputs_stale = 0;
+        outputs_refreshed(m);
     }
     return fmi2OK;
 }
@@ -122,7 +128,7 @@ static fmi2Status refresh_outputs(ModelInstance *m) {
         m->mode != MODE_TERMINATED) {
         fmi2Status status = model_update(m);
         if (status >= fmi2Error) return status;
-        m->outputs_stale = 0;
+        outputs_refreshed(m);
     }
     return fmi2OK;
 }
@@ -356,6 +362,14 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
 FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    fmi2Real value[]) {
     GET_PROLOGUE("fmi2GetReal", KIND_REAL)
+#if MODEL_HAS_ON_DEMAND
+        if (m->on_demand_stale && model_real_vars[index].on_demand && m->mode != MODE_ERROR &&
+            m->mode != MODE_INSTANTIATED) {
+            fmi2Status status = model_on_demand(m);
+            if (status >= fmi2Error) return settle(m, status);
+            m->on_demand_stale = 0;
+        }
+#endif
         value[k] = m->r[index];
     }
     return fmi2OK;
@@ -536,7 +550,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
     fmi2Status status = model_step(m, communicationStepSize);
     if (status >= fmi2Error) return settle(m, status);
     m->time = currentCommunicationPoint + communicationStepSize;
-    m->outputs_stale = 0;
+    outputs_refreshed(m);
     return status;
 }
 

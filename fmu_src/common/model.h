@@ -42,6 +42,7 @@ typedef struct {
     int has_min, has_max;
     double min, max;
     const char *const *allowed; /* String choices (NULL-terminated), or NULL */
+    int on_demand;             /* a Real output computed by model_on_demand only when read */
 } VarInfo;
 
 extern const VarInfo model_real_vars[];
@@ -78,6 +79,7 @@ typedef struct ModelInstance {
     Mode mode;
     int setup_needed;     /* a parameter changed since model_setup ran */
     int outputs_stale;    /* an input or state changed since the outputs were computed */
+    int on_demand_stale;  /* the on-demand outputs lag the other outputs */
 } ModelInstance;
 
 /* Implemented by each model. */
@@ -87,6 +89,11 @@ fmi2Status model_step(ModelInstance *m, double h);
 void model_cleanup(ModelInstance *m);
 #if MODEL_HAS_ME
 fmi2Status model_derivatives(ModelInstance *m);
+#endif
+#if MODEL_HAS_ON_DEMAND
+/* The outputs marked on_demand in model.yaml, consistent with the other outputs; the layer calls it
+ * when one of them is read after a step or an update (costly diagnostics nobody may read). */
+fmi2Status model_on_demand(ModelInstance *m);
 #endif
 
 /* Provided by the layer: log through the importer's logger. model_error returns fmi2Error, so a

@@ -175,17 +175,26 @@ static void tilt(const ModelInstance *m, double t, double *height, double *rate)
     *rate = 0.5 * top * M_PI / duration * sin(M_PI * t / duration);
 }
 
-/* Height, slope, rate and window of one wheel from its hub_x at time t. */
+/* Height, slope and rate of one wheel from its hub_x at time t. */
 static void update_wheel(ModelInstance *m, const RoadProfile *p, int w, double t)
+{
+    int side = WHEEL_SIDE[w];
+    double x = m->r[R_hub_x_fl + w];        /* m */
+    double lift = 0.0, lift_rate = 0.0;
+    if (side == ROAD_RIGHT) tilt(m, t, &lift, &lift_rate);
+    m->r[R_road_z_fl + w] = road_height(p, side, x) + lift;
+    m->r[R_road_dzdx_fl + w] = road_slope(p, side, x);
+    m->r[R_road_vz_fl + w] = lift_rate;
+}
+
+/* The 7-sample window of one wheel (an enveloping tire's input; on demand, as no current tire reads it). */
+static void update_window(ModelInstance *m, const RoadProfile *p, int w, double t)
 {
     int side = WHEEL_SIDE[w];
     double x = m->r[R_hub_x_fl + w];        /* m */
     double window_dx = m->r[R_window_dx];   /* m */
     double lift = 0.0, lift_rate = 0.0;
     if (side == ROAD_RIGHT) tilt(m, t, &lift, &lift_rate);
-    m->r[R_road_z_fl + w] = road_height(p, side, x) + lift;
-    m->r[R_road_dzdx_fl + w] = road_slope(p, side, x);
-    m->r[R_road_vz_fl + w] = lift_rate;
     for (int k = 0; k < WINDOW_SAMPLES; k++)
         m->r[WINDOW_FL[k] + w] = road_height(p, side, x + (k - 3) * window_dx) + lift;
 }
@@ -200,6 +209,15 @@ static fmi2Status update_at(ModelInstance *m, double t)
 }
 
 fmi2Status model_update(ModelInstance *m) { return update_at(m, m->time); }
+
+/* The road_window_* outputs at m->time (the time of the other outputs, after a step or an update). */
+fmi2Status model_on_demand(ModelInstance *m)
+{
+    const RoadData *data = m->priv;
+    if (!data || !data->profile) return model_error(m, "road: outputs asked before a successful set-up");
+    for (int w = 0; w < N_WHEELS; w++) update_window(m, data->profile, w, m->time);
+    return fmi2OK;
+}
 
 fmi2Status model_step(ModelInstance *m, double h)
 {

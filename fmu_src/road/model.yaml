@@ -128,42 +128,49 @@ variables:
   - name: road_window_0
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (0 - 3) window_dx
   - name: road_window_1
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (1 - 3) window_dx
   - name: road_window_2
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (2 - 3) window_dx
   - name: road_window_3
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (3 - 3) window_dx
   - name: road_window_4
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (4 - 3) window_dx
   - name: road_window_5
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (5 - 3) window_dx
   - name: road_window_6
     per_wheel: true
     causality: output
+    on_demand: true
     unit: m
     depends: [hub_x]
     description: Road height at hub_x + (6 - 3) window_dx

@@ -51,6 +51,8 @@ struct BodyModel {
     double tire_fz_static[NW];       /* N */
     double act_force_static[NW];     /* N */
     double seat_force_static[3];     /* seat specific force at rest, chassis axes, m/s2 */
+    int last_valid;                  /* `last` holds the evaluation at the end of the last step */
+    struct PreparedState *last;
 };
 
 /* Parameter names for error messages (read-only table, not state). */
@@ -153,12 +155,6 @@ static void hub_position_cs(const BodyModel *m, int w, double c, double sn, doub
         dr[k] = m->arm_length * dd[k];
         ddr[k] = m->arm_length * ddd[k];
     }
-}
-
-static void hub_position(const BodyModel *m, int w, double alpha, double r[3], double dr[3],
-                         double ddr[3])
-{
-    hub_position_cs(m, w, cos(alpha), sin(alpha), r, dr, ddr);
 }
 
 /* ------------------------------------------------------------------ bodies and Jacobians */
@@ -383,33 +379,28 @@ static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const
     }
 }
 
-/** M(q) and Q(q, u, inputs). */
-static void assemble(const BodyModel *m, const double *state, const double *inputs,
-                     ChassisState *cs, double M[NDOF][NDOF], double Q[NDOF])
-{
-    memset(M, 0, sizeof(double) * NDOF * NDOF);
-    memset(Q, 0, sizeof(double) * NDOF);
-    chassis_state(m, state, cs);
-    for (int i = 0; i < NBODY; i++) {
-        BodyPose b;
-        body_pose(m, cs, i, &b);
-        add_body(cs, &b, state, M, Q);
-    }
-    add_applied_forces(m, cs, state, inputs, Q);
-}
+/** The state-only half of one derivative evaluation: the chassis quantities, the Cholesky factor
+ *  of M(q) and the inertial and gravity part of Q(q, u). The inputs enter only through the tire,
+ *  drive and actuator forces, so the next step's first stage, taken at the state where this step
+ *  ended but under new inputs, reuses it (first same as last) and costs one solve. */
+typedef struct PreparedState {
+    double state[BODY_NSTATE];
+    ChassisState cs;
+    double L[NDOF][NDOF];        /* lower triangle: Cholesky factor of M (arms_locked applied) */
+    double Q_inertial[NDOF];     /* N, N.m: inertial and gravity generalized forces */
+} PreparedState;
 
-/** Replaces the arm rows/columns by the identity and their forces by 0 (arms locked). */
-static void lock_arms(double M[NDOF][NDOF], double Q[NDOF])
+/** Replaces the arm rows/columns of M by the identity (arms locked). */
+static void lock_arm_inertia(double M[NDOF][NDOF])
 {
     for (int i = 6; i < NDOF; i++) {
         for (int j = 0; j < NDOF; j++) M[i][j] = M[j][i] = 0.0;
         M[i][i] = 1.0;
-        Q[i] = 0.0;
     }
 }
 
-/** Solves M x = b in place (b becomes x) by Cholesky; M is overwritten.  -1 if not SPD. */
-static int cholesky_solve(double M[NDOF][NDOF], double b[NDOF])
+/** M = L L^T in place (lower triangle).  -1 if M is not positive definite. */
+static int cholesky_factor(double M[NDOF][NDOF])
 {
     for (int j = 0; j < NDOF; j++) {
         double diag = M[j][j];
@@ -422,15 +413,42 @@ static int cholesky_solve(double M[NDOF][NDOF], double b[NDOF])
             M[i][j] = sum / M[j][j];
         }
     }
+    return 0;
+}
+
+/** Solves L L^T x = b in place (b becomes x). */
+static void cholesky_solve(const double L[NDOF][NDOF], double b[NDOF])
+{
     for (int i = 0; i < NDOF; i++) {
-        for (int k = 0; k < i; k++) b[i] -= M[i][k] * b[k];
-        b[i] /= M[i][i];
+        for (int k = 0; k < i; k++) b[i] -= L[i][k] * b[k];
+        b[i] /= L[i][i];
     }
     for (int i = NDOF - 1; i >= 0; i--) {
-        for (int k = i + 1; k < NDOF; k++) b[i] -= M[k][i] * b[k];
-        b[i] /= M[i][i];
+        for (int k = i + 1; k < NDOF; k++) b[i] -= L[k][i] * b[k];
+        b[i] /= L[i][i];
     }
-    return 0;
+}
+
+/** M(q) (not yet locked or factored) and the inertial part of Q(q, u) into p. */
+static void assemble_inertia(const BodyModel *m, const double *state, PreparedState *p)
+{
+    memcpy(p->state, state, sizeof p->state);
+    memset(p->L, 0, sizeof p->L);
+    memset(p->Q_inertial, 0, sizeof p->Q_inertial);
+    chassis_state(m, state, &p->cs);
+    for (int i = 0; i < NBODY; i++) {
+        BodyPose b;
+        body_pose(m, &p->cs, i, &b);
+        add_body(&p->cs, &b, state, p->L, p->Q_inertial);
+    }
+}
+
+/** The state-only half of an evaluation at `state`.  -1 if M is not positive definite. */
+static int prepare(const BodyModel *m, const double *state, PreparedState *p)
+{
+    assemble_inertia(m, state, p);
+    if (m->arms_locked) lock_arm_inertia(p->L);
+    return cholesky_factor(p->L);
 }
 
 /** Euler-angle rates (yaw, pitch, roll) from the chassis angular velocity (ZYX inverse). */
@@ -480,20 +498,41 @@ static void accelerations(const BodyModel *m, const ChassisState *cs, const doub
 
 /* ------------------------------------------------------------------ derivatives, RK4 */
 
-int body_derivatives(const BodyModel *m, const double *state, const double *inputs,
-                     double *dstate, double *accel)
+/** Completes an evaluation prepared at p->state under `inputs`: dstate and (if asked) accel. */
+static void finish(const BodyModel *m, const PreparedState *p, const double *inputs, double *dstate,
+                   double *accel)
 {
-    double M[NDOF][NDOF], Q[NDOF];
-    ChassisState cs;
-    assemble(m, state, inputs, &cs, M, Q);
-    if (m->arms_locked) lock_arms(M, Q);
-    if (cholesky_solve(M, Q) != 0) return -1;
+    const double *state = p->state;
+    double Q[NDOF];
+    memcpy(Q, p->Q_inertial, sizeof Q);
+    add_applied_forces(m, &p->cs, state, inputs, Q);
+    if (m->arms_locked)
+        for (int i = 6; i < NDOF; i++) Q[i] = 0.0;
+    cholesky_solve(p->L, Q);
     memcpy(dstate, state + U0, sizeof(double) * 3);
     euler_rates(state[4], state[5], state + U0 + 3, dstate + 3);
     for (int w = 0; w < NW; w++) dstate[6 + w] = m->arms_locked ? 0.0 : state[U0 + 6 + w];
     memcpy(dstate + U0, Q, sizeof(double) * NDOF);
-    if (accel) accelerations(m, &cs, state, Q, accel);
+    if (accel) accelerations(m, &p->cs, state, Q, accel);
+}
+
+int body_derivatives(const BodyModel *m, const double *state, const double *inputs,
+                     double *dstate, double *accel)
+{
+    PreparedState p;
+    if (prepare(m, state, &p) != 0) return -1;
+    finish(m, &p, inputs, dstate, accel);
     return 0;
+}
+
+/** A step's first stage: reuses the evaluation the last step ended with when x is its state. */
+static int first_stage(const BodyModel *m, const double *x, const double *inputs, double *k1)
+{
+    if (m->last_valid && memcmp(m->last->state, x, sizeof m->last->state) == 0) {
+        finish(m, m->last, inputs, k1, NULL);
+        return 0;
+    }
+    return body_derivatives(m, x, inputs, k1, NULL);
 }
 
 /** One classic RK4 step of size h. */
@@ -501,7 +540,7 @@ static int rk4_substep(const BodyModel *m, double *x, const double *inputs, doub
 {
     double k1[BODY_NSTATE], k2[BODY_NSTATE], k3[BODY_NSTATE], k4[BODY_NSTATE];
     double tmp[BODY_NSTATE];
-    int i, err = body_derivatives(m, x, inputs, k1, NULL);
+    int i, err = first_stage(m, x, inputs, k1);
     for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
     err |= body_derivatives(m, tmp, inputs, k2, NULL);
     for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k2[i];
@@ -517,38 +556,44 @@ static int rk4_substep(const BodyModel *m, double *x, const double *inputs, doub
 static int rk2_substep(const BodyModel *m, double *x, const double *inputs, double h)
 {
     double k1[BODY_NSTATE], k2[BODY_NSTATE], tmp[BODY_NSTATE];
-    int i, err = body_derivatives(m, x, inputs, k1, NULL);
+    int i, err = first_stage(m, x, inputs, k1);
     for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
     err |= body_derivatives(m, tmp, inputs, k2, NULL);
     for (i = 0; i < BODY_NSTATE; i++) x[i] += h * k2[i];
     return err ? -1 : 0;
 }
 
-int body_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub, int order,
-              double *accel)
+int body_step(BodyModel *m, double *state, const double *inputs, double h, int nsub, int order,
+              double *dstate, double *accel)
 {
-    double dstate[BODY_NSTATE];
+    double unused[BODY_NSTATE];
     if (nsub < 1) nsub = 1;
     for (int i = 0; i < nsub; i++) {
         int err = order == 2 ? rk2_substep(m, state, inputs, h / nsub) : rk4_substep(m, state, inputs, h / nsub);
-        if (err != 0) return -1;
+        if (err != 0) {
+            m->last_valid = 0;
+            return -1;
+        }
     }
-    if (accel) return body_derivatives(m, state, inputs, dstate, accel);
+    m->last_valid = 0;
+    if (!dstate && !accel) return 0;
+    if (prepare(m, state, m->last) != 0) return -1;
+    m->last_valid = 1;
+    finish(m, m->last, inputs, dstate ? dstate : unused, accel);
     return 0;
 }
 
-int body_rk4_step(const BodyModel *m, double *state, const double *inputs, double h, int nsub,
+int body_rk4_step(BodyModel *m, double *state, const double *inputs, double h, int nsub,
                   double *accel)
 {
-    return body_step(m, state, inputs, h, nsub, 4, accel);
+    return body_step(m, state, inputs, h, nsub, 4, NULL, accel);
 }
 
 void body_mass_matrix(const BodyModel *m, const double *state, double *mass_matrix)
 {
-    double M[NDOF][NDOF], Q[NDOF], inputs[BODY_NINPUT] = {0};
-    ChassisState cs;
-    assemble(m, state, inputs, &cs, M, Q);
-    memcpy(mass_matrix, M, sizeof M);
+    PreparedState p;
+    assemble_inertia(m, state, &p);
+    memcpy(mass_matrix, p.L, sizeof p.L);
 }
 
 /* ------------------------------------------------------------------ outputs */
@@ -604,7 +649,7 @@ static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const doub
     const double zero[3] = {0.0, 0.0, 0.0};
     double r[3], dr[3], ddr[3], v_rel[3], pos[3], vel[3], length, dlength;
     double alpha = state[6 + w], rate = state[U0 + 6 + w];
-    hub_position(m, w, alpha, r, dr, ddr);
+    hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
     for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
     point_global(cs, state, r, v_rel, pos, vel);
     out[BO_HUB_X + w] = pos[0];
@@ -612,7 +657,7 @@ static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const doub
     out[BO_HUB_Z + w] = pos[2];
     out[BO_HUB_VX + w] = vel[0];
     out[BO_HUB_VZ + w] = vel[2];
-    actuator_length(p, alpha, &length, &dlength);
+    actuator_length_cs(p, cs->cos_mount, cs->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length, &dlength);
     out[BO_ARM_ANGLE + w] = alpha;
     out[BO_ARM_RATE + w] = rate;
     out[BO_ACT_LENGTH + w] = length;
@@ -625,11 +670,17 @@ static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const doub
     out[BO_ACT_FORCE_STATIC + w] = m->act_force_static[w];
 }
 
-void body_outputs(const BodyModel *m, const double *state, const double *accel, double *out)
+/** Chassis quantities at `state`: those of the last step's final evaluation when it is this state. */
+static void chassis_state_at(const BodyModel *m, const double *state, ChassisState *cs)
+{
+    if (m->last_valid && memcmp(m->last->state, state, sizeof m->last->state) == 0) *cs = m->last->cs;
+    else chassis_state(m, state, cs);
+}
+
+void body_kinematic_outputs(const BodyModel *m, const double *state, const double *accel, double *out)
 {
     ChassisState cs;
-    double H[3];
-    chassis_state(m, state, &cs);
+    chassis_state_at(m, state, &cs);
     for (int k = 0; k < 3; k++)
         out[BO_SEAT_AX + k] = accel ? accel[k] - m->seat_force_static[k] : 0.0;
     out[BO_X_CM] = state[0];
@@ -642,12 +693,23 @@ void body_outputs(const BodyModel *m, const double *state, const double *accel, 
     out[BO_ROLL_RATE] = state[U0 + 3];
     out[BO_PITCH_RATE] = state[U0 + 4];
     out[BO_YAW_RATE] = state[U0 + 5];
-    energy_and_momentum(m, &cs, state, &out[BO_ENERGY], H);
-    for (int k = 0; k < 3; k++) out[BO_ANGMOM_X + k] = H[k];
     for (int w = 0; w < NW; w++) {
         wheel_outputs(m, &cs, state, w, out);
         out[BO_HUB_AZ + w] = accel ? accel[3 + w] : 0.0;
     }
+}
+
+void body_energy_and_momentum(const BodyModel *m, const double *state, double *energy, double H[3])
+{
+    ChassisState cs;
+    chassis_state_at(m, state, &cs);
+    energy_and_momentum(m, &cs, state, energy, H);
+}
+
+void body_outputs(const BodyModel *m, const double *state, const double *accel, double *out)
+{
+    body_kinematic_outputs(m, state, accel, out);
+    body_energy_and_momentum(m, state, &out[BO_ENERGY], &out[BO_ANGMOM_X]);
 }
 
 /* ------------------------------------------------------------------ setup: checks */
@@ -777,11 +839,12 @@ static void spring_tire_loads(const BodyModel *m, const double *state, double *i
 static void rest_forces(const BodyModel *m, const double x[3], double *state, double *inputs,
                         double Q[NDOF])
 {
-    double M[NDOF][NDOF];
-    ChassisState cs;
+    PreparedState prepared;
     rest_state(m, x, state);
     spring_tire_loads(m, state, inputs);
-    assemble(m, state, inputs, &cs, M, Q);
+    assemble_inertia(m, state, &prepared);
+    memcpy(Q, prepared.Q_inertial, sizeof prepared.Q_inertial);
+    add_applied_forces(m, &prepared.cs, state, inputs, Q);
 }
 
 /** Residual: vertical force and the chassis roll/pitch moments over the machine's weight. */
@@ -888,7 +951,9 @@ BodyModel *body_create(const double *values, int nvalues, char *err, size_t errl
     if (check_params(values, err, errlen) != 0 || check_actuator(values, err, errlen) != 0)
         return NULL;
     m = calloc(1, sizeof *m);
-    if (!m) {
+    if (m) m->last = calloc(1, sizeof *m->last);
+    if (!m || !m->last) {
+        free(m);
         fail(err, errlen, "memory", (double)sizeof *m, "bytes could not be allocated");
         return NULL;
     }
@@ -896,13 +961,17 @@ BodyModel *body_create(const double *values, int nvalues, char *err, size_t errl
     derive_mass_properties(m);
     derive_geometry(m);
     if (place_at_equilibrium(m, err, errlen) != 0) {
-        free(m);
+        body_destroy(m);
         return NULL;
     }
     return m;
 }
 
-void body_destroy(BodyModel *model) { free(model); }
+void body_destroy(BodyModel *model)
+{
+    if (model) free(model->last);
+    free(model);
+}
 
 void body_initial_state(const BodyModel *model, double *state)
 {

@@ -95,19 +95,28 @@ int body_derivatives(const BodyModel *model, const double *state, const double *
                      double *dstate, double *accel);
 
 /** Over h (s) in nsub equal substeps under held inputs with RK4 (order 4) or the explicit midpoint
- *  rule (order 2, half the derivative evaluations); accel as in body_rk4_step. -1 on failure. */
-int body_step(const BodyModel *model, double *state, const double *inputs, double h, int nsub,
-              int order, double *accel);
+ *  rule (order 2, half the derivative evaluations).  dstate and accel (either may be NULL) receive
+ *  the derivatives and accelerations at the final state under the same inputs; that evaluation is
+ *  kept, and the next step's first stage, which starts from this state, reuses its state-only part
+ *  (the factored mass matrix and the inertial forces).  -1 on failure. */
+int body_step(BodyModel *model, double *state, const double *inputs, double h, int nsub,
+              int order, double *dstate, double *accel);
 
 /** Classic RK4 over h (s) in nsub equal substeps under held inputs; accel as in
  *  body_derivatives, evaluated at the final state.  Returns 0 or -1 (see body_derivatives). */
-int body_rk4_step(const BodyModel *model, double *state, const double *inputs, double h,
+int body_rk4_step(BodyModel *model, double *state, const double *inputs, double h,
                   int nsub, double *accel);
 
 /** Outputs (BO_COUNT, enum BodyOutput order) from the state and the accelerations of the last
  *  derivative evaluation (accel may be NULL: seat and hub accelerations are then 0). */
 void body_outputs(const BodyModel *model, const double *state, const double *accel,
                   double *out);
+/** body_outputs without BO_ENERGY and BO_ANGMOM_* (left as they are): what a step must refresh. */
+void body_kinematic_outputs(const BodyModel *model, const double *state, const double *accel,
+                            double *out);
+/** Energy (J) and angular momentum about the system CoM (global axes, kg.m2/s) at `state`. */
+void body_energy_and_momentum(const BodyModel *model, const double *state, double *energy,
+                              double H[3]);
 
 /** Mass matrix M(q) (12 x 12, row-major) as assembled, before arms_locked is applied. */
 void body_mass_matrix(const BodyModel *model, const double *state, double *mass_matrix);

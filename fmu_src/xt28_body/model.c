@@ -1,8 +1,8 @@
 /* FMI glue of the XT28 body: moves parameters, inputs, states and outputs between the generated
  * variable table (model_vars.h) and the FMI-free mechanics of body.c.
  *
- * Co-Simulation: model_step integrates with classic RK4 (`substeps` steps per communication
- * step, inputs held).  Model Exchange: model_derivatives fills der(q_*), der(u_*).
+ * Co-Simulation: model_step integrates with RK4 or the midpoint rule (`integrator_order`), in
+ * `substeps` steps per communication step, inputs held.  Model Exchange: model_derivatives fills der(q_*), der(u_*).
  * Seat and hub accelerations come from the last derivative evaluation (end of the last step,
  * or the importer's last model_derivatives call); at setup they are those of the static
  * equilibrium, so every acceleration output starts at 0.
@@ -94,13 +94,13 @@ static void write_wheel_outputs(ModelInstance *m, const double *out, int w)
     m->r[R_act_force_static(w)] = out[BO_ACT_FORCE_STATIC + w];
 }
 
-/** All outputs from the current state and the stored accelerations. */
+/** All outputs but the on-demand ones from the current state and the stored accelerations. */
 static void write_outputs(ModelInstance *m)
 {
     const BodyPriv *priv = m->priv;
     double state[BODY_NSTATE], out[BO_COUNT];
     read_state(m, state);
-    body_outputs(priv->body, state, priv->accel, out);
+    body_kinematic_outputs(priv->body, state, priv->accel, out);
     m->r[R_seat_ax] = out[BO_SEAT_AX];
     m->r[R_seat_ay] = out[BO_SEAT_AY];
     m->r[R_seat_az] = out[BO_SEAT_AZ];
@@ -114,10 +114,6 @@ static void write_outputs(ModelInstance *m)
     m->r[R_roll_rate] = out[BO_ROLL_RATE];
     m->r[R_pitch_rate] = out[BO_PITCH_RATE];
     m->r[R_yaw_rate] = out[BO_YAW_RATE];
-    m->r[R_energy] = out[BO_ENERGY];
-    m->r[R_angmom_x] = out[BO_ANGMOM_X];
-    m->r[R_angmom_y] = out[BO_ANGMOM_Y];
-    m->r[R_angmom_z] = out[BO_ANGMOM_Z];
     for (int w = 0; w < N_WHEELS; w++) write_wheel_outputs(m, out, w);
 }
 
@@ -181,16 +177,27 @@ fmi2Status model_step(ModelInstance *m, double h)
     if (!priv) return model_error(m, "xt28_body: model_step before model_setup");
     read_state(m, state);
     read_inputs(m, inputs);
-    if (body_step(priv->body, state, inputs, h, m->i[I_substeps], m->i[I_integrator_order], NULL) != 0 ||
-        !state_is_finite(state))
+    if (body_step(priv->body, state, inputs, h, m->i[I_substeps], m->i[I_integrator_order], dstate,
+                  priv->accel) != 0 || !state_is_finite(state))
         return model_error(m, "xt28_body: state became NaN/Inf (or the mass matrix singular) in "
                               "the step from t = %g s to %g s", m->time, m->time + h);
     write_state(m, state);
-    if (body_derivatives(priv->body, state, inputs, dstate, priv->accel) != 0)
-        return model_error(m, "xt28_body: mass matrix not positive definite at t = %g s",
-                           m->time + h);
     for (int k = 0; k < BODY_NSTATE; k++) m->r[derivative_index(k)] = dstate[k];
     write_outputs(m);
+    return fmi2OK;
+}
+
+/** energy and angmom_*: on demand, since only conservation tests and diagnostics read them. */
+fmi2Status model_on_demand(ModelInstance *m)
+{
+    const BodyPriv *priv = m->priv;
+    double state[BODY_NSTATE], H[3];
+    if (!priv) return model_error(m, "xt28_body: outputs read before model_setup");
+    read_state(m, state);
+    body_energy_and_momentum(priv->body, state, &m->r[R_energy], H);
+    m->r[R_angmom_x] = H[0];
+    m->r[R_angmom_y] = H[1];
+    m->r[R_angmom_z] = H[2];
     return fmi2OK;
 }
 

@@ -121,10 +121,10 @@ variables:
   - {name: roll_rate, type: Real, causality: output, unit: rad/s, description: "Chassis angular velocity, chassis x (gyro)"}
   - {name: pitch_rate, type: Real, causality: output, unit: rad/s, description: "Chassis angular velocity, chassis y (gyro)"}
   - {name: yaw_rate, type: Real, causality: output, unit: rad/s, description: "Chassis angular velocity, chassis z (gyro)"}
-  - {name: energy, type: Real, causality: output, unit: J, description: "Kinetic + gravitational potential energy of all seven bodies"}
-  - {name: angmom_x, type: Real, causality: output, unit: kg.m2/s, description: "Angular momentum about the system CoM, global X"}
-  - {name: angmom_y, type: Real, causality: output, unit: kg.m2/s, description: "Angular momentum about the system CoM, global Y"}
-  - {name: angmom_z, type: Real, causality: output, unit: kg.m2/s, description: "Angular momentum about the system CoM, global Z"}
+  - {name: energy, type: Real, causality: output, on_demand: true, unit: J, description: "Kinetic + gravitational potential energy of all seven bodies"}
+  - {name: angmom_x, type: Real, causality: output, on_demand: true, unit: kg.m2/s, description: "Angular momentum about the system CoM, global X"}
+  - {name: angmom_y, type: Real, causality: output, on_demand: true, unit: kg.m2/s, description: "Angular momentum about the system CoM, global Y"}
+  - {name: angmom_z, type: Real, causality: output, on_demand: true, unit: kg.m2/s, description: "Angular momentum about the system CoM, global Z"}
   - {name: hub_x, per_wheel: true, type: Real, causality: output, unit: m, description: "Hub (wheel centre) global X"}
   - {name: hub_y, per_wheel: true, type: Real, causality: output, unit: m, description: "Hub global Y"}
   - {name: hub_z, per_wheel: true, type: Real, causality: output, unit: m, description: "Hub global Z"}

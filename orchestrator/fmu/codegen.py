@@ -184,6 +184,7 @@ def model_vars_header(table: ModelTable) -> str:
         f"#define MODEL_IDENTIFIER {_c_string(table.name)}",
         f"#define MODEL_GUID {_c_string(model_guid(table))}",
         f"#define MODEL_HAS_ME {1 if table.model_exchange else 0}",
+        f"#define MODEL_HAS_ON_DEMAND {1 if any(v.on_demand for v in table.variables) else 0}",
     ]
     for type_name in _PREFIX:
         out.append(f"#define {_COUNT[type_name]} {len(table.of_type(type_name))}")
@@ -206,7 +207,7 @@ def _var_info(v: Variable) -> str:
         f"{_number(start).replace('INF', 'INFINITY')}, {start_string}, "
         f"{int(v.min is not None)}, {int(v.max is not None)}, "
         f"{_number(v.min if v.min is not None else 0.0)}, {_number(v.max if v.max is not None else 0.0)}, "
-        f"{allowed}}},"
+        f"{allowed}, {int(v.on_demand)}}},"
     )
 
 
@@ -226,7 +227,7 @@ def model_vars_source(table: ModelTable) -> str:
     for type_name in _PREFIX:
         rows = table.of_type(type_name)
         out.append(f"const VarInfo {_TABLE[type_name]}[{max(len(rows), 1)}] = {{")
-        out += [_var_info(v) for v in rows] or ['    {"", CAUSALITY_LOCAL, VARIABILITY_CONSTANT, 0.0, NULL, 0, 0, 0.0, 0.0, NULL},']
+        out += [_var_info(v) for v in rows] or ['    {"", CAUSALITY_LOCAL, VARIABILITY_CONSTANT, 0.0, NULL, 0, 0, 0.0, 0.0, NULL, 0},']
         out.append("};")
     by_name = table.by_name()
     states = [v.index for v in table.states] or [0]

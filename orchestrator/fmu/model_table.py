@@ -49,6 +49,7 @@ class VariableSpec(BaseModel):
     depends: list[str] = []
     state: bool = False
     allowed: list[str] | None = None
+    on_demand: bool = False
 
     @field_validator("unit", mode="before")
     @classmethod
@@ -95,6 +96,7 @@ class Variable:
     vr: int = 0  # value reference, unique across types
     state: bool = False
     derivative_of: str | None = None
+    on_demand: bool = False  # a Real output the model computes only when an importer reads it
 
     @property
     def c_name(self) -> str:
@@ -177,6 +179,8 @@ def _check_spec(path: Path, spec: VariableSpec) -> None:
         raise _fail(path, where, f"min {spec.min} is above max {spec.max}")
     if spec.depends and spec.causality != "output":
         raise _fail(path, where, "depends: is for outputs")
+    if spec.on_demand and (spec.type != "Real" or spec.causality != "output"):
+        raise _fail(path, where, "on_demand: is for Real outputs")
 
 
 def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[Variable]:
@@ -206,6 +210,7 @@ def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[V
                 depends=depends,
                 allowed=spec.allowed,
                 state=spec.state,
+                on_demand=spec.on_demand,
             )
         )
     return expanded
