@@ -28,7 +28,7 @@ NAMES = [
     "wheel_mass", "wheel_inertia_diameter", "underside_below_pivot", "design_hub_height",
     "tire_k_static", "tire_r0", "seat_x", "seat_y", "seat_z", "speed", "drive_damping", "gravity",
     "arm_angle_init", "init_roll_rate", "init_pitch_rate", "init_yaw_rate", "init_vz",
-    "init_arm_rate", "arms_locked",
+    "init_arm_rate", "relaxation_rate", "arms_locked",
 ]
 MODEL_YAML = ROOT / "fmu_src" / "xt28_body" / "model.yaml"
 NW, NSTATE, NINPUT, NACCEL = 6, 24, 24, 9

@@ -37,11 +37,11 @@ PASSIVE = TESTS / "passive_small.yaml"
 CRASH = TESTS / "crash_probe.yaml"
 POP = 6
 
-# A tip-over limit the slope test of about half of the designs exceeds (their roll settles near
-# -0.20 .. -0.24 rad on the 10 deg slope), and a slope constraint some of the rest violate.
-LIMITS = ('base_overrides=[experiment.stop=8.0, "experiment.limits={body.roll: [-0.22, 0.22], '
+# A tip-over limit the slope test of about half of the designs exceeds (their roll settles at
+# -0.203 .. -0.219 rad on the 10 deg slope), and a slope constraint some of the rest violate.
+LIMITS = ('base_overrides=[experiment.stop=8.0, "experiment.limits={body.roll: [-0.215, 0.215], '
           'body.pitch: [-0.7, 0.7]}"]')
-CONSTRAINT = "constraints=[{metric: slope_load_transfer, max: 0.150}]"
+CONSTRAINT = "constraints=[{metric: slope_load_transfer, max: 0.152}]"
 
 
 def optimize(*args: str | Path) -> int:
@@ -287,7 +287,7 @@ def test_crash_and_hang_in_native_code_cost_only_their_evaluation(fmus):  # noqa
 
 @pytest.fixture(scope="module")
 def two_generations(fmus, tmp_path_factory) -> Path:  # noqa: ARG001
-    """passive_small.yaml for 2 generations with a tip-over limit (body.roll within +-0.22 rad, so the
+    """passive_small.yaml for 2 generations with a tip-over limit (body.roll within +-0.215 rad, so the
     slope test of soft designs fails) and a tighter slope constraint (some designs infeasible)."""
     out = tmp_path_factory.mktemp("optimize") / "two_generations"
     assert optimize(PASSIVE, "--out", out, "--workers", "2", "--set", "algorithm.n_gen=2",
@@ -304,14 +304,14 @@ def test_failed_simulation_is_recorded_and_infeasible(two_generations):
     failed = [r for r in rows if r["status"] == "failed"]
     assert failed, "the limit was meant to fail some designs"
     for r in failed:
-        assert r["reason"].startswith("slope test: body.roll left its limits [-0.22, 0.22]"), r["reason"]
+        assert r["reason"].startswith("slope test: body.roll left its limits [-0.215, 0.215]"), r["reason"]
         assert r["objectives"] is None and r["constraints"] is None
     front = pd.read_csv(two_generations / "pareto.csv")
     names = [v for v in front.columns if v.startswith(("k_", "c_"))]
     assert len(names) == 6
     status_of = {design_key(r["x"]): r["status"] for r in rows}
     assert all(status_of[design_key(x)] == "ok" for x in front[names].to_numpy())
-    assert (front["constraint_slope_load_transfer"] <= 0.150).all()
+    assert (front["constraint_slope_load_transfer"] <= 0.152).all()
 
     with open(two_generations / "checkpoint.pkl", "rb") as f:
         algorithm = pickle.load(f).algorithm
@@ -321,6 +321,77 @@ def test_failed_simulation_is_recorded_and_infeasible(two_generations):
     assert "failed" in judged or "failed" in status_of.values()
     for individual in algorithm.opt:
         assert status_of[design_key(individual.X)] == "ok"
+
+
+# ---- 3b. the static slope test -----------------------------------------------------------------------
+
+def _slope_evaluator(**slope):
+    config, _ = read_optimize_config(PASSIVE)
+    return make_evaluator(config.model_copy(update={"slope": config.slope.model_copy(update=slope)}))
+
+
+@pytest.mark.parametrize("corner", ["lower", "upper"])
+def test_slope_test_reaches_the_static_equilibrium(fmus, corner):  # noqa: ARG001
+    """The optimizer's slope test (dynamic relaxation: relaxation_rate 4 1/s, 4 ms step, 3 s) against
+    the equilibrium reached without relaxation at the 1 ms step over 40 s (averaged over the last 10 s),
+    at the softest and least damped corner of the box (k 50 kN/m, c 2 kN s/m: roll mode about 1.8
+    rad/s, the slowest to settle) and at the stiffest. Statics also require the vertical tire forces to
+    carry the weight (point tires: vertical forces only; the run starts at rest on the flat, where the
+    tire forces are the weight), which pins down the settling."""
+    from orchestrator.optimize.evaluation import LEFT, RIGHT, design_parameters
+
+    fast = _slope_evaluator()
+    slow = _slope_evaluator(relaxation_rate=0.0, step=0.001, settle=40.0, average=10.0)
+    try:
+        config = fast.config
+        x = np.array([getattr(v, corner) for v in config.variables])
+        parameters = design_parameters(config, x)
+        response, reference = fast.slope_response(parameters), slow.slope_response(parameters)
+        assert response["slope_load_transfer"] == pytest.approx(reference["slope_load_transfer"], abs=2e-3)
+        assert response["slope_roll"] == pytest.approx(reference["slope_roll"], abs=2e-3)
+        result = fast.slope_simulator.run(parameters=parameters)
+        n = int(round(config.slope.average / config.slope.step))
+        total = sum(result.signal(f"tire.tire_fz_{w}")[-n:].mean() for w in LEFT + RIGHT)
+        weight = sum(result.signal(f"tire.tire_fz_{w}")[0] for w in LEFT + RIGHT)  # at rest on the flat
+        assert total == pytest.approx(weight, rel=1e-3)
+        print(f"{corner}: load transfer {response['slope_load_transfer']:.5f} "
+              f"(relaxed 3 s) vs {reference['slope_load_transfer']:.5f} (40 s); roll "
+              f"{response['slope_roll']:.5f} vs {reference['slope_roll']:.5f} rad")
+    finally:
+        fast.close()
+        slow.close()
+
+
+def test_semiactive_slope_test_with_a_passive_damper_is_the_controllers_equilibrium(fmus):  # noqa: ARG001
+    """semiactive_egh_track.yaml sets c_max = c_min in the slope test (slope.parameters): at rest the
+    damper's force vanishes, so the equilibrium is the springs' either way. Reference: the controller
+    itself on the slope for 120 s (near rest it asks for c_max and creeps, c_max / k = 6 s at the
+    softest spring). The softest corner of the box, the slowest to settle."""
+    from orchestrator.optimize.evaluation import design_parameters
+
+    config, _ = read_optimize_config(configs_dir() / "optimize" / "semiactive_egh_track.yaml")
+    assert config.slope.parameters == {"susp.c_max": 1000.0}
+    fast = make_evaluator(config)
+    slow = make_evaluator(config.model_copy(update={"slope": config.slope.model_copy(
+        update={"settle": 120.0, "parameters": {}})}))
+    try:
+        parameters = design_parameters(config, np.array([v.lower for v in config.variables]))
+        response, reference = fast.slope_response(parameters), slow.slope_response(parameters)
+        print(f"semi-active, softest corner: load transfer {response['slope_load_transfer']:.5f} "
+              f"(3 s, passive damper) vs {reference['slope_load_transfer']:.5f} (controller, 120 s)")
+        assert response["slope_load_transfer"] == pytest.approx(reference["slope_load_transfer"], abs=2e-4)
+        assert response["slope_roll"] == pytest.approx(reference["slope_roll"], abs=2e-4)
+    finally:
+        fast.close()
+        slow.close()
+
+
+def test_slope_parameter_that_is_a_design_variable_or_unknown_is_refused(tmp_path, capsys, fmus):  # noqa: ARG001
+    assert optimize(PASSIVE, "--out", tmp_path / "a", "--set", "slope.parameters={susp.k_front: 1.0}") == 2
+    assert "slope.parameters: 'susp.k_front' is driven by design variable 'k_front'" in capsys.readouterr().err
+    assert optimize(PASSIVE, "--out", tmp_path / "b", "--set", "slope.parameters={susp.c_maxx: 1.0}") == 2
+    assert "slope.parameters: 'susp.c_maxx': susp has no parameter 'c_maxx'" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
 # ---- 4. Dask --------------------------------------------------------------------------------------
@@ -456,7 +527,7 @@ def test_two_generation_xt28_optimization_outputs(two_generations):
     saved = yaml.safe_load((out / "config.yaml").read_text())
     assert saved["optimization"]["algorithm"]["n_gen"] == 2
     assert saved["base"]["experiment"]["stop"] == 8.0
-    assert saved["base"]["experiment"]["limits"]["body.roll"] == [-0.22, 0.22]
+    assert saved["base"]["experiment"]["limits"]["body.roll"] == [-0.215, 0.215]
 
     hv = pd.read_csv(out / "hypervolume.csv")
     assert list(hv["generation"]) == [1, 2] and list(hv["evaluations"]) == [POP, 2 * POP]

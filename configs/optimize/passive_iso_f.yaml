@@ -47,9 +47,11 @@ constraints:
   max: 0.2
 slope:
   angle_deg: 10.0
-  ramp: 1.5
+  ramp: 0.5
   settle: 2.5
-  average: 0.5
+  average: 0.1
+  relaxation_rate: 4.0
+  step: 0.004
 algorithm:
   name: nsga2
   pop_size: 30

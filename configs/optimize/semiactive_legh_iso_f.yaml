@@ -84,9 +84,15 @@ constraints:
   max: 0.2
 slope:
   angle_deg: 10.0
-  ramp: 1.5
+  ramp: 0.5
   settle: 2.5
-  average: 0.5
+  average: 0.1
+  relaxation_rate: 4.0
+  step: 0.004
+  # The damper's force vanishes at rest, so the equilibrium is the springs'. Near rest the controller
+  # asks for c_max and the machine creeps (c_max / k: 6 s at the softest spring); a c_min damper
+  # reaches the same equilibrium in seconds.
+  parameters: {susp.c_max: 1000.0}
 algorithm:
   name: nsga2
   pop_size: 30

@@ -65,7 +65,7 @@ static const char *const param_names[BP_COUNT] = {
     "wheel_mass", "wheel_inertia_diameter", "underside_below_pivot", "design_hub_height",
     "tire_k_static", "tire_r0", "seat_x", "seat_y", "seat_z", "speed", "drive_damping",
     "gravity", "arm_angle_init", "init_roll_rate", "init_pitch_rate", "init_yaw_rate",
-    "init_vz", "init_arm_rate", "arms_locked",
+    "init_vz", "init_arm_rate", "relaxation_rate", "arms_locked",
 };
 
 /* ------------------------------------------------------------------ small vector algebra */
@@ -509,6 +509,8 @@ static void finish(const BodyModel *m, const PreparedState *p, const double *inp
     if (m->arms_locked)
         for (int i = 6; i < NDOF; i++) Q[i] = 0.0;
     cholesky_solve(p->L, Q);
+    if (m->param[BP_RELAXATION_RATE] > 0.0)   /* mass-proportional damping: M du/dt = Q - r M u */
+        for (int i = 0; i < NDOF; i++) Q[i] -= m->param[BP_RELAXATION_RATE] * state[U0 + i];
     memcpy(dstate, state + U0, sizeof(double) * 3);
     euler_rates(state[4], state[5], state + U0 + 3, dstate + 3);
     for (int w = 0; w < NW; w++) dstate[6 + w] = m->arms_locked ? 0.0 : state[U0 + 6 + w];
@@ -729,7 +731,7 @@ static int check_params(const double *p, char *err, size_t errlen)
         BP_TIRE_K_STATIC, BP_TIRE_R0};
     static const int non_negative[] = {
         BP_ARM_INERTIA_ALONG, BP_ARM_INERTIA_LATERAL, BP_ARM_INERTIA_NORMAL,
-        BP_WHEEL_INERTIA_DIAMETER, BP_GRAVITY, BP_DRIVE_DAMPING, BP_ARM_CM_DISTANCE};
+        BP_WHEEL_INERTIA_DIAMETER, BP_GRAVITY, BP_DRIVE_DAMPING, BP_ARM_CM_DISTANCE, BP_RELAXATION_RATE};
     for (int i = 0; i < BP_COUNT; i++)
         if (!isfinite(p[i])) return fail(err, errlen, param_names[i], p[i], "is not finite");
     for (size_t i = 0; i < sizeof positive / sizeof positive[0]; i++)

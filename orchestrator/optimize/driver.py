@@ -145,7 +145,10 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     base_data = None
     if config.base:
         system = build_base_system(config)
-        check_design_targets(config, system)
+        try:
+            check_design_targets(config, system)
+        except InputError as e:
+            raise InputError(f"{loaded.path}: {e}") from None
         base_data = system.config.model_dump(mode="json")
     chash = config_hash(config, base_data)
     resolved = {"optimization": config.model_dump(mode="json"), "base": base_data}

@@ -58,26 +58,35 @@ def slope_overrides(config: OptimizeConfig, track: float) -> list[str]:
         f"components.road.parameters.profile_file={configs_dir() / 'roads' / 'flat.csv'}",
         f"components.road.parameters.tilt_height={height!r}",
         f"components.road.parameters.tilt_time={slope.ramp!r}",
+        f"components.body.parameters.relaxation_rate={slope.relaxation_rate!r}",
         "experiment.start=0.0",
+        f"experiment.step={slope.step!r}",
         f"experiment.stop={slope.ramp + slope.settle!r}",
         "metrics.enabled=false",
     ]
 
 
-def check_design_targets(config: OptimizeConfig, system: System) -> None:
-    """Every `drives` entry names a real parameter of the system (checked before anything runs)."""
+def check_parameter_target(where: str, target: str, system: System) -> None:
+    """`target` (COMPONENT.PARAMETER) names a real parameter of the system; `where` says who named it."""
     components = {c.name: c for c in system.components}
+    component, parameter = target.split(".")
+    if component not in components:
+        raise InputError(f"{where} '{target}': unknown component '{component}'{did_you_mean(component, components)}")
+    variables = components[component].fmu.variables
+    if parameter not in variables or variables[parameter].causality != "parameter":
+        names = [v.name for v in variables.values() if v.causality == "parameter"]
+        raise InputError(f"{where} '{target}': {component} has no parameter '{parameter}'"
+                         f"{did_you_mean(parameter, names)}")
+
+
+def check_design_targets(config: OptimizeConfig, system: System) -> None:
+    """Every `drives` entry and every slope-test setting names a real parameter of the system (the
+    slope test runs the same components), checked before anything runs."""
     for variable in config.variables:
         for target in variable.drives:
-            component, parameter = target.split(".")
-            if component not in components:
-                raise InputError(f"variables: '{variable.name}' drives '{target}': unknown component "
-                                 f"'{component}'{did_you_mean(component, components)}")
-            variables = components[component].fmu.variables
-            if parameter not in variables or variables[parameter].causality != "parameter":
-                names = [v.name for v in variables.values() if v.causality == "parameter"]
-                raise InputError(f"variables: '{variable.name}' drives '{target}': {component} has no "
-                                 f"parameter '{parameter}'{did_you_mean(parameter, names)}")
+            check_parameter_target(f"variables: '{variable.name}' drives", target, system)
+    for target in config.slope.parameters:
+        check_parameter_target("slope.parameters:", target, system)
 
 
 class CosimEvaluator:
@@ -94,10 +103,11 @@ class CosimEvaluator:
             track = float(system.components[system.index("road")].fmu.variables["track_width"].start)
             run_config, loaded = read_run_config(config.base, slope_overrides(config, track))
             self.slope_simulator = Simulator(build_system(run_config, loaded))
+        self.slope_settings = {tuple(target.split(".")): value for target, value in config.slope.parameters.items()}
 
     def slope_response(self, parameters: dict) -> dict[str, float]:
         """Left/right load transfer (ΣF_left − ΣF_right)/ΣF and roll (rad) at rest on the slope."""
-        result = self.slope_simulator.run(parameters=parameters)
+        result = self.slope_simulator.run(parameters={**parameters, **self.slope_settings})
         if not result.ok:
             raise CosimError(f"slope test: {result.reason}")
         n = max(1, int(round(self.config.slope.average / self.slope_simulator.system.config.experiment.step)))

@@ -60,13 +60,34 @@ class Constraint(Strict):
 
 class Slope(Strict):
     """Static equilibrium across a lateral slope (thesis §4.2.1): the machine stands on a road whose
-    right track rises to the slope, settles, and the left/right load transfer is measured."""
+    right track rises to the slope, settles, and the left/right load transfer is measured.
+
+    A static answer, found by dynamic relaxation: the body's `relaxation_rate` (mass-proportional
+    damping, zero at rest) about critically damps the softest design's roll mode (about 1.8 rad/s at
+    the lower bounds of Appendix D), and the step is a solver setting, since a converged equilibrium
+    does not depend on it (4 ms and 1 ms agree to 1e-13). Defaults measured on 20 passive designs
+    over the whole box: load transfer within 7e-4 of the fully settled value (median 2e-6), against
+    9e-2 for an undamped 4 s settle at 1 ms (README, Optimization)."""
 
     enabled: bool = True
     angle_deg: float = Field(10.0, gt=0.0, lt=45.0)
-    ramp: float = Field(1.5, gt=0.0, description="s to tilt the ground")
+    ramp: float = Field(0.5, gt=0.0, description="s to tilt the ground")
     settle: float = Field(2.5, gt=0.0, description="s to settle after tilting")
-    average: float = Field(0.5, gt=0.0, description="s at the end over which the loads are averaged")
+    average: float = Field(0.1, gt=0.0, description="s at the end over which the loads are averaged")
+    relaxation_rate: float = Field(4.0, ge=0.0, description="1/s, the body's mass-proportional damping")
+    step: float = Field(0.004, gt=0.0, le=0.01, description="s, communication step of the slope test")
+    parameters: dict[str, float] = Field(default_factory=dict, description=(
+        "COMPONENT.PARAMETER: value set in the slope test only, on top of the design: settings that "
+        "leave the equilibrium unchanged but slow the way there (a semi-active damper near rest asks for "
+        "c_max and creeps for half a minute; its force vanishes at rest, so c_max = c_min gives the same "
+        "equilibrium in seconds)"))
+
+    @model_validator(mode="after")
+    def _targets(self) -> "Slope":
+        for target in self.parameters:
+            if target.count(".") != 1:
+                raise ValueError(f"slope.parameters: '{target}' is not COMPONENT.PARAMETER")
+        return self
 
 
 class Algorithm(Strict):
@@ -105,6 +126,11 @@ class OptimizeConfig(Strict):
     def _one_problem(self) -> "OptimizeConfig":
         if (self.base is None) == (self.function is None):
             raise ValueError("give either base (a run config) or function (module:callable), not both")
+        driven = {target: v.name for v in self.variables for target in v.drives}
+        for target in self.slope.parameters:
+            if target in driven:
+                raise ValueError(f"slope.parameters: '{target}' is driven by design variable "
+                                 f"'{driven[target]}'; a slope-test setting must not be a design variable")
         if self.reference_point is not None and len(self.reference_point) != len(self.objectives):
             raise ValueError(f"reference_point has {len(self.reference_point)} values for "
                              f"{len(self.objectives)} objectives")
