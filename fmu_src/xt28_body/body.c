@@ -51,6 +51,7 @@ struct BodyModel {
     double tire_fz_static[NW];       /* N */
     double act_force_static[NW];     /* N */
     double seat_force_static[3];     /* seat specific force at rest, chassis axes, m/s2 */
+    double cos_mount, sin_mount;     /* cos and sin of the actuator law's gamma0 (arm_mount_angle) */
     int last_valid;                  /* `last` holds the evaluation at the end of the last step */
     struct PreparedState *last;
 };
@@ -94,11 +95,11 @@ static void mat_t_vec(const double A[3][3], const double x[3], double out[3])
     for (int i = 0; i < 3; i++) out[i] = A[0][i] * x[0] + A[1][i] * x[1] + A[2][i] * x[2];
 }
 
-/** R = Rz(yaw) Ry(pitch) Rx(roll): chassis components -> global components. */
-static void rotation_zyx(double yaw, double pitch, double roll, double R[3][3])
+/** R = Rz(yaw) Ry(pitch) Rx(roll): chassis components -> global components, from the cos and sin
+ *  of yaw, pitch and roll. */
+static void rotation_from(double cy, double sy, double cp, double sp, double cr, double sr,
+                          double R[3][3])
 {
-    double cy = cos(yaw), sy = sin(yaw), cp = cos(pitch), sp = sin(pitch);
-    double cr = cos(roll), sr = sin(roll);
     R[0][0] = cy * cp; R[0][1] = cy * sp * sr - sy * cr; R[0][2] = cy * sp * cr + sy * sr;
     R[1][0] = sy * cp; R[1][1] = sy * sp * sr + cy * cr; R[1][2] = sy * sp * cr - cy * sr;
     R[2][0] = -sp;     R[2][1] = cp * sr;                R[2][2] = cp * cr;
@@ -178,14 +179,16 @@ typedef struct {
     double grav_c[3];    /* gravitational acceleration, chassis axes, m/s2 */
     double cos_arm[NW];  /* cos and sin of each arm angle, computed once per evaluation */
     double sin_arm[NW];
-    double cos_mount;    /* cos and sin of the actuator law's gamma0 */
-    double sin_mount;
+    double cos_pitch, sin_pitch, cos_roll, sin_roll;
 } ChassisState;
 
 static void chassis_state(const BodyModel *m, const double *state, ChassisState *cs)
 {
     const double g_global[3] = {0.0, 0.0, -m->gravity};
-    rotation_zyx(state[3], state[4], state[5], cs->R);
+    double cy = cos(state[3]), sy = sin(state[3]), cp = cos(state[4]), sp = sin(state[4]);
+    double cr = cos(state[5]), sr = sin(state[5]);
+    rotation_from(cy, sy, cp, sp, cr, sr, cs->R);
+    cs->cos_pitch = cp; cs->sin_pitch = sp; cs->cos_roll = cr; cs->sin_roll = sr;
     memcpy(cs->omega, state + U0 + 3, sizeof cs->omega);
     mat_t_vec(cs->R, state + U0, cs->vel_c);
     mat_t_vec(cs->R, g_global, cs->grav_c);
@@ -193,8 +196,6 @@ static void chassis_state(const BodyModel *m, const double *state, ChassisState 
         cs->cos_arm[w] = cos(state[6 + w]);
         cs->sin_arm[w] = sin(state[6 + w]);
     }
-    cs->cos_mount = cos(m->param[BP_ARM_MOUNT_ANGLE]);
-    cs->sin_mount = sin(m->param[BP_ARM_MOUNT_ANGLE]);
 }
 
 static void chassis_pose(const BodyModel *m, BodyPose *b)
@@ -254,114 +255,186 @@ static void body_velocity(const ChassisState *cs, const BodyPose *b, const doubl
 
 /* ------------------------------------------------------------------ assembly */
 
-/** Adds m Jv^T Jv to M in closed form. With Jv = [R^T | S | dr] (S = -skew(r), dr on the body's
- *  arm column): m R R^T = m I, m R S, m R dr, m S^T S = m (|r|^2 I - r r^T), m S^T dr = m r x dr,
- *  m |dr|^2. The same numbers as the generic product, at a fraction of its cost. */
-static void add_linear_inertia(const BodyPose *b, const double R[3][3], double M[NDOF][NDOF])
+/* The hot path: M(q) and Q(q, u) in closed form for this topology (a chassis and six arm units on
+ * revolute joints about the chassis y axis), instead of generic per-body Jacobian products:
+ *   - the arms do not couple with each other, so M = [A B; B^T D] with D diagonal (6 x 6), and
+ *     M x = Q is solved through the 6 x 6 Schur complement S = A - B D^-1 B^T;
+ *   - sums over the bodies are taken before the rotation to global axes: the translational rows
+ *     need R (sum of forces) and R S(sum of m r) once, not once per body;
+ *   - an arm unit's d(alpha) has no y component, so its inertia has four non-zero entries.
+ * The generic per-body code (body_pose, body_velocity) remains for the energy and angular momentum,
+ * which the conservation tests compare against this path. */
+
+/** Blocks of M(q), the inertial and gravity part of Q(q, u), and the factorization for solving. */
+typedef struct PreparedState {
+    double state[BODY_NSTATE];
+    ChassisState cs;
+    double A[6][6];              /* chassis block of M; its lower triangle becomes chol(S) */
+    double B[NW][6];             /* arm column of M: M[0..5][6 + w] (0 when arms_locked) */
+    double inv_d[NW];            /* 1 / M[6 + w][6 + w] (1 when arms_locked) */
+    double Q_inertial[NDOF];     /* N, N.m: inertial and gravity generalized forces */
+} PreparedState;
+
+/** Inertia of arm unit w about its CoM (chassis axes): Ia d d^T + Iy y y^T + In n n^T with
+ *  d = (s c, 0, sn), n = d x y = (-sn, 0, s c); returns Ixx, Izz, Ixz (Iyy = Iy, the rest 0). */
+static void arm_unit_inertia(const BodyModel *m, double s, double c, double sn, double *ixx,
+                             double *izz, double *ixz)
 {
-    const double *r = b->r, m = b->mass;
-    const double S[3][3] = {{0.0, r[2], -r[1]}, {-r[2], 0.0, r[0]}, {r[1], -r[0], 0.0}};
-    double rr = dot(r, r);
-    for (int i = 0; i < 3; i++) {
-        M[i][i] += m;
-        for (int j = 0; j < 3; j++) {
-            double RS = R[i][0] * S[0][j] + R[i][1] * S[1][j] + R[i][2] * S[2][j];
-            M[i][3 + j] += m * RS;
-            M[3 + j][i] += m * RS;
-            M[3 + i][3 + j] += m * ((i == j ? rr : 0.0) - r[i] * r[j]);
-        }
-    }
-    if (b->arm >= 0) {
-        int da = 6 + b->arm;
-        double Rdr[3], rxdr[3];
-        mat_vec(R, b->dr, Rdr);
-        cross(r, b->dr, rxdr);
-        for (int k = 0; k < 3; k++) {
-            M[k][da] += m * Rdr[k];
-            M[da][k] += m * Rdr[k];
-            M[3 + k][da] += m * rxdr[k];
-            M[da][3 + k] += m * rxdr[k];
-        }
-        M[da][da] += m * dot(b->dr, b->dr);
-    }
+    const double *I = m->unit_inertia_arm;
+    *ixx = I[0] * c * c + I[2] * sn * sn;
+    *izz = I[0] * sn * sn + I[2] * c * c;
+    *ixz = s * c * sn * (I[0] - I[2]);
 }
 
-/** Adds Jv^T f to Q: R f on the translation, r x f on the rotation, dr . f on the arm. */
-static void add_linear_force(const BodyPose *b, const double R[3][3], const double f[3], double Q[NDOF])
+static void assemble_inertia(const BodyModel *m, const double *state, PreparedState *p)
 {
-    double Rf[3], rxf[3];
-    mat_vec(R, f, Rf);
-    cross(b->r, f, rxf);
+    ChassisState *cs = &p->cs;
+    const double *om = cs->omega;
+    const double mu = m->unit_mass, rho = m->unit_cm_distance, iyy = m->unit_inertia_arm[1];
+    double force[3], torque[3], sum_mr[3] = {0.0, 0.0, 0.0}, J[3][3], Iw[3], gyro[3];
+    memcpy(p->state, state, sizeof p->state);
+    chassis_state(m, state, cs);
+
+    /* the chassis: r = 0, angular velocity omega */
+    mat_vec(m->chassis_inertia, om, Iw);
+    cross(om, Iw, gyro);
     for (int k = 0; k < 3; k++) {
-        Q[k] += Rf[k];
-        Q[3 + k] += rxf[k];
+        force[k] = m->chassis_mass * cs->grav_c[k];
+        torque[k] = -gyro[k];
     }
-    if (b->arm >= 0) Q[6 + b->arm] += dot(b->dr, f);
-}
+    memcpy(J, m->chassis_inertia, sizeof J);
 
-/** Adds Jw^T I Jw to M, with Jw = [0 | I3 | (0, rel, 0)]. */
-static void add_rotational_inertia(const BodyPose *b, double M[NDOF][NDOF])
-{
+    for (int w = 0; w < NW; w++) {
+        double s = m->arm_direction[w], c = cs->cos_arm[w], sn = cs->sin_arm[w];
+        double rate = state[U0 + 6 + w], rel = -s * rate;   /* own angular velocity: rel about y */
+        double d[3] = {s * c, 0.0, sn}, r[3], dr[3], f[3], wxr[3], a[3], cor[3], v_rel[3], rxf[3];
+        double ixx, izz, ixz, rxdr[3], Rdr[3];
+        for (int k = 0; k < 3; k++) r[k] = m->pivot[w][k] + rho * d[k];
+        dr[0] = -rho * s * sn; dr[1] = 0.0; dr[2] = rho * c;
+        arm_unit_inertia(m, s, c, sn, &ixx, &izz, &ixz);
+
+        /* force m (g - a_bias), a_bias = w x (w x r) + 2 w x (dr rate) + ddr rate^2, ddr = -rho d */
+        cross(om, r, wxr);
+        cross(om, wxr, a);
+        for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
+        cross(om, v_rel, cor);
+        for (int k = 0; k < 3; k++) f[k] = mu * (cs->grav_c[k] - (a[k] + 2.0 * cor[k] - rho * d[k] * rate * rate));
+
+        /* torque -(I alpha_bias + w_b x I w_b), w_b = w + (0, rel, 0), alpha_bias = w x (0, rel, 0) */
+        double wb[3] = {om[0], om[1] + rel, om[2]};
+        double Iwb[3] = {ixx * wb[0] + ixz * wb[2], iyy * wb[1], ixz * wb[0] + izz * wb[2]};
+        double ab0 = -om[2] * rel, ab2 = om[0] * rel;
+        double t[3];
+        cross(wb, Iwb, gyro);
+        t[0] = -(ixx * ab0 + ixz * ab2 + gyro[0]);
+        t[1] = -gyro[1];
+        t[2] = -(ixz * ab0 + izz * ab2 + gyro[2]);
+
+        cross(r, f, rxf);
+        for (int k = 0; k < 3; k++) {
+            force[k] += f[k];
+            torque[k] += rxf[k] + t[k];
+            sum_mr[k] += mu * r[k];
+        }
+        p->Q_inertial[6 + w] = dot(dr, f) - s * t[1];
+
+        /* M: m (|r|^2 I - r r^T) + I_b on the rotation; the arm column and diagonal */
+        double rr = dot(r, r);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) J[i][j] += mu * ((i == j ? rr : 0.0) - r[i] * r[j]);
+        J[0][0] += ixx; J[1][1] += iyy; J[2][2] += izz; J[0][2] += ixz; J[2][0] += ixz;
+        mat_vec(cs->R, dr, Rdr);
+        cross(r, dr, rxdr);
+        for (int k = 0; k < 3; k++) {
+            p->B[w][k] = mu * Rdr[k];
+            p->B[w][3 + k] = mu * rxdr[k];
+        }
+        p->B[w][4] -= s * iyy;
+        p->inv_d[w] = 1.0 / (mu * dot(dr, dr) + iyy);
+    }
+
+    mat_vec(cs->R, force, p->Q_inertial);
+    memcpy(p->Q_inertial + 3, torque, sizeof torque);
+    /* translation block: total mass; coupling R S(sum m r), S(r) = -skew(r) */
+    const double S[3][3] = {{0.0, sum_mr[2], -sum_mr[1]}, {-sum_mr[2], 0.0, sum_mr[0]},
+                            {sum_mr[1], -sum_mr[0], 0.0}};
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) M[3 + i][3 + j] += b->inertia[i][j];
-    if (b->arm >= 0) {
-        int da = 6 + b->arm;
-        double rel = b->rel_rate_y;
-        for (int k = 0; k < 3; k++) {
-            M[3 + k][da] += rel * b->inertia[k][1];
-            M[da][3 + k] += rel * b->inertia[1][k];
+        for (int j = 0; j < 3; j++) {
+            double RS = cs->R[i][0] * S[0][j] + cs->R[i][1] * S[1][j] + cs->R[i][2] * S[2][j];
+            p->A[i][j] = (i == j) ? m->total_mass : 0.0;
+            p->A[i][3 + j] = RS;
+            p->A[3 + j][i] = RS;
+            p->A[3 + i][3 + j] = J[i][j];
         }
-        M[da][da] += rel * rel * b->inertia[1][1];
-    }
 }
 
-/** Adds body b's inertia to M and its inertial and gravity forces to Q. */
-static void add_body(const ChassisState *cs, const BodyPose *b, const double *state,
-                     double M[NDOF][NDOF], double Q[NDOF])
+/** S = A - B D^-1 B^T factored in place into A's lower triangle.  -1 if M is not positive definite. */
+static int factor_schur(PreparedState *p)
 {
-    double rate = own_arm_rate(state, b->arm);
-    double v_rel[3], wxr[3], a_bias[3], cor[3], w_b[3], v_b[3], Iw[3], gyro[3];
-    double alpha_bias[3], rel_w[3] = {0.0, b->rel_rate_y * rate, 0.0};
-    double force[3], torque[3];
-    for (int k = 0; k < 3; k++) v_rel[k] = b->dr[k] * rate;
-    cross(cs->omega, b->r, wxr);
-    cross(cs->omega, wxr, a_bias);
-    cross(cs->omega, v_rel, cor);
-    for (int k = 0; k < 3; k++) a_bias[k] += 2.0 * cor[k] + b->ddr[k] * rate * rate;
-    cross(cs->omega, rel_w, alpha_bias);
-    body_velocity(cs, b, state, v_b, w_b);
-    mat_vec(b->inertia, w_b, Iw);
-    cross(w_b, Iw, gyro);
-    mat_vec(b->inertia, alpha_bias, torque);
-    for (int k = 0; k < 3; k++) {
-        force[k] = b->mass * (cs->grav_c[k] - a_bias[k]);
-        torque[k] = -(torque[k] + gyro[k]);
+    double (*L)[6] = p->A;
+    for (int w = 0; w < NW; w++) {
+        if (!(p->inv_d[w] > 0.0)) return -1;
+        for (int i = 0; i < 6; i++) {
+            double bi = p->B[w][i] * p->inv_d[w];
+            for (int j = 0; j <= i; j++) L[i][j] -= bi * p->B[w][j];
+        }
     }
-    add_linear_force(b, cs->R, force, Q);
-    for (int k = 0; k < 3; k++) Q[3 + k] += torque[k];
-    if (b->arm >= 0) Q[6 + b->arm] += b->rel_rate_y * torque[1];
-    add_linear_inertia(b, cs->R, M);
-    add_rotational_inertia(b, M);
+    for (int j = 0; j < 6; j++) {
+        double diag = L[j][j];
+        for (int k = 0; k < j; k++) diag -= L[j][k] * L[j][k];
+        if (!(diag > 0.0)) return -1;
+        L[j][j] = sqrt(diag);
+        double inv = 1.0 / L[j][j];
+        for (int i = j + 1; i < 6; i++) {
+            double sum = L[i][j];
+            for (int k = 0; k < j; k++) sum -= L[i][k] * L[j][k];
+            L[i][j] = sum * inv;
+        }
+    }
+    return 0;
 }
 
-/** Adds the generalized force Jhub^T F of a force F (chassis axes) applied at hub w:
- *  R F on the translation, r x F on the rotation, dr/dalpha . F on the arm. */
-static void add_hub_force(const BodyModel *m, const ChassisState *cs, const double *state,
-                          int w, const double F[3], double Q[NDOF])
+/** Solves M x = Q in place through the Schur complement: S x_c = Q_c - B D^-1 Q_a, then
+ *  x_a = D^-1 (Q_a - B^T x_c). */
+static void solve_schur(const PreparedState *p, double Q[NDOF])
 {
-    double r[3], dr[3], ddr[3], F_global[3], moment[3];
-    (void)state;
-    hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
-    mat_vec(cs->R, F, F_global);
-    cross(r, F, moment);
-    for (int k = 0; k < 3; k++) {
-        Q[k] += F_global[k];
-        Q[3 + k] += moment[k];
+    const double (*L)[6] = (const double (*)[6])p->A;
+    double x[6];
+    for (int i = 0; i < 6; i++) x[i] = Q[i];
+    for (int w = 0; w < NW; w++) {
+        double y = Q[6 + w] * p->inv_d[w];
+        for (int i = 0; i < 6; i++) x[i] -= p->B[w][i] * y;
     }
-    Q[6 + w] += dot(dr, F);
+    for (int i = 0; i < 6; i++) {
+        for (int k = 0; k < i; k++) x[i] -= L[i][k] * x[k];
+        x[i] /= L[i][i];
+    }
+    for (int i = 5; i >= 0; i--) {
+        for (int k = i + 1; k < 6; k++) x[i] -= L[k][i] * x[k];
+        x[i] /= L[i][i];
+    }
+    for (int w = 0; w < NW; w++) {
+        double bx = 0.0;
+        for (int i = 0; i < 6; i++) bx += p->B[w][i] * x[i];
+        Q[6 + w] = (Q[6 + w] - bx) * p->inv_d[w];
+    }
+    memcpy(Q, x, sizeof x);
 }
 
-/** Tire, drive and actuator forces. */
+/** The state-only half of an evaluation at `state`.  -1 if M is not positive definite. */
+static int prepare(const BodyModel *m, const double *state, PreparedState *p)
+{
+    assemble_inertia(m, state, p);
+    if (m->arms_locked)
+        for (int w = 0; w < NW; w++) {
+            memset(p->B[w], 0, sizeof p->B[w]);
+            p->inv_d[w] = 1.0;
+        }
+    return factor_schur(p);
+}
+
+/** Tire, drive and actuator forces: at hub w a force F (chassis axes) adds R F on the translation,
+ *  r x F on the rotation, dr/dalpha . F on the arm; the actuator adds F_act dl/dalpha. */
 static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const double *state,
                                const double *inputs, double Q[NDOF])
 {
@@ -369,96 +442,29 @@ static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const
     double drive = -p[BP_DRIVE_DAMPING] * (state[U0] - p[BP_SPEED]) / NW;   /* N per hub */
     for (int w = 0; w < NW; w++) {
         const double tire_global[3] = {inputs[NW + w], inputs[2 * NW + w], inputs[3 * NW + w]};
-        double F[3], length, dlength;
+        double F[3], r[3], dr[3], ddr[3], moment[3], length, dlength;
         mat_t_vec(cs->R, tire_global, F);
         F[0] += drive;
-        add_hub_force(m, cs, state, w, F, Q);
-        actuator_length_cs(p, cs->cos_mount, cs->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length,
-                           &dlength);
-        Q[6 + w] += inputs[w] * dlength;
-    }
-}
-
-/** The state-only half of one derivative evaluation: the chassis quantities, the Cholesky factor
- *  of M(q) and the inertial and gravity part of Q(q, u). The inputs enter only through the tire,
- *  drive and actuator forces, so the next step's first stage, taken at the state where this step
- *  ended but under new inputs, reuses it (first same as last) and costs one solve. */
-typedef struct PreparedState {
-    double state[BODY_NSTATE];
-    ChassisState cs;
-    double L[NDOF][NDOF];        /* lower triangle: Cholesky factor of M (arms_locked applied) */
-    double Q_inertial[NDOF];     /* N, N.m: inertial and gravity generalized forces */
-} PreparedState;
-
-/** Replaces the arm rows/columns of M by the identity (arms locked). */
-static void lock_arm_inertia(double M[NDOF][NDOF])
-{
-    for (int i = 6; i < NDOF; i++) {
-        for (int j = 0; j < NDOF; j++) M[i][j] = M[j][i] = 0.0;
-        M[i][i] = 1.0;
-    }
-}
-
-/** M = L L^T in place (lower triangle).  -1 if M is not positive definite. */
-static int cholesky_factor(double M[NDOF][NDOF])
-{
-    for (int j = 0; j < NDOF; j++) {
-        double diag = M[j][j];
-        for (int k = 0; k < j; k++) diag -= M[j][k] * M[j][k];
-        if (!(diag > 0.0)) return -1;
-        M[j][j] = sqrt(diag);
-        for (int i = j + 1; i < NDOF; i++) {
-            double sum = M[i][j];
-            for (int k = 0; k < j; k++) sum -= M[i][k] * M[j][k];
-            M[i][j] = sum / M[j][j];
+        hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
+        cross(r, F, moment);
+        for (int k = 0; k < 3; k++) {
+            Q[k] += tire_global[k] + cs->R[k][0] * drive;
+            Q[3 + k] += moment[k];
         }
+        actuator_length_cs(p, m->cos_mount, m->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length,
+                           &dlength);
+        Q[6 + w] += dot(dr, F) + inputs[w] * dlength;
     }
-    return 0;
-}
-
-/** Solves L L^T x = b in place (b becomes x). */
-static void cholesky_solve(const double L[NDOF][NDOF], double b[NDOF])
-{
-    for (int i = 0; i < NDOF; i++) {
-        for (int k = 0; k < i; k++) b[i] -= L[i][k] * b[k];
-        b[i] /= L[i][i];
-    }
-    for (int i = NDOF - 1; i >= 0; i--) {
-        for (int k = i + 1; k < NDOF; k++) b[i] -= L[k][i] * b[k];
-        b[i] /= L[i][i];
-    }
-}
-
-/** M(q) (not yet locked or factored) and the inertial part of Q(q, u) into p. */
-static void assemble_inertia(const BodyModel *m, const double *state, PreparedState *p)
-{
-    memcpy(p->state, state, sizeof p->state);
-    memset(p->L, 0, sizeof p->L);
-    memset(p->Q_inertial, 0, sizeof p->Q_inertial);
-    chassis_state(m, state, &p->cs);
-    for (int i = 0; i < NBODY; i++) {
-        BodyPose b;
-        body_pose(m, &p->cs, i, &b);
-        add_body(&p->cs, &b, state, p->L, p->Q_inertial);
-    }
-}
-
-/** The state-only half of an evaluation at `state`.  -1 if M is not positive definite. */
-static int prepare(const BodyModel *m, const double *state, PreparedState *p)
-{
-    assemble_inertia(m, state, p);
-    if (m->arms_locked) lock_arm_inertia(p->L);
-    return cholesky_factor(p->L);
 }
 
 /** Euler-angle rates (yaw, pitch, roll) from the chassis angular velocity (ZYX inverse). */
-static void euler_rates(double pitch, double roll, const double w[3], double rates[3])
+static void euler_rates(const ChassisState *cs, const double w[3], double rates[3])
 {
-    double cr = cos(roll), sr = sin(roll);
+    double cr = cs->cos_roll, sr = cs->sin_roll;
     double yz = w[1] * sr + w[2] * cr;
-    rates[0] = yz / cos(pitch);
+    rates[0] = yz / cs->cos_pitch;
     rates[1] = w[1] * cr - w[2] * sr;
-    rates[2] = w[0] + yz * tan(pitch);
+    rates[2] = w[0] + yz * cs->sin_pitch / cs->cos_pitch;
 }
 
 /* ------------------------------------------------------------------ accelerations */
@@ -508,11 +514,11 @@ static void finish(const BodyModel *m, const PreparedState *p, const double *inp
     add_applied_forces(m, &p->cs, state, inputs, Q);
     if (m->arms_locked)
         for (int i = 6; i < NDOF; i++) Q[i] = 0.0;
-    cholesky_solve(p->L, Q);
+    solve_schur(p, Q);
     if (m->param[BP_RELAXATION_RATE] > 0.0)   /* mass-proportional damping: M du/dt = Q - r M u */
         for (int i = 0; i < NDOF; i++) Q[i] -= m->param[BP_RELAXATION_RATE] * state[U0 + i];
     memcpy(dstate, state + U0, sizeof(double) * 3);
-    euler_rates(state[4], state[5], state + U0 + 3, dstate + 3);
+    euler_rates(&p->cs, state + U0 + 3, dstate + 3);
     for (int w = 0; w < NW; w++) dstate[6 + w] = m->arms_locked ? 0.0 : state[U0 + 6 + w];
     memcpy(dstate + U0, Q, sizeof(double) * NDOF);
     if (accel) accelerations(m, &p->cs, state, Q, accel);
@@ -594,8 +600,15 @@ int body_rk4_step(BodyModel *m, double *state, const double *inputs, double h, i
 void body_mass_matrix(const BodyModel *m, const double *state, double *mass_matrix)
 {
     PreparedState p;
+    double (*M)[NDOF] = (double (*)[NDOF])mass_matrix;
     assemble_inertia(m, state, &p);
-    memcpy(mass_matrix, p.L, sizeof p.L);
+    memset(M, 0, sizeof(double) * NDOF * NDOF);
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++) M[i][j] = p.A[i][j];
+    for (int w = 0; w < NW; w++) {
+        for (int i = 0; i < 6; i++) M[i][6 + w] = M[6 + w][i] = p.B[w][i];
+        M[6 + w][6 + w] = 1.0 / p.inv_d[w];
+    }
 }
 
 /* ------------------------------------------------------------------ outputs */
@@ -659,7 +672,7 @@ static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const doub
     out[BO_HUB_Z + w] = pos[2];
     out[BO_HUB_VX + w] = vel[0];
     out[BO_HUB_VZ + w] = vel[2];
-    actuator_length_cs(p, cs->cos_mount, cs->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length, &dlength);
+    actuator_length_cs(p, m->cos_mount, m->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length, &dlength);
     out[BO_ARM_ANGLE + w] = alpha;
     out[BO_ARM_RATE + w] = rate;
     out[BO_ACT_LENGTH + w] = length;
@@ -783,6 +796,8 @@ static void derive_geometry(BodyModel *m)
         m->unit_point[w][2] = m->pivot[w][2];
     }
     for (int k = 0; k < 3; k++) m->seat[k] = seat[k] - cm[k];
+    m->cos_mount = cos(p[BP_ARM_MOUNT_ANGLE]);
+    m->sin_mount = sin(p[BP_ARM_MOUNT_ANGLE]);
 }
 
 /** Mass properties: chassis tensor and the combined arm + wheel unit. */

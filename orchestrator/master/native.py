@@ -74,6 +74,7 @@ class LoopRun(ctypes.Structure):
         ("fmi_status", c_int),
         ("failure_time", c_double),
         ("loop_seconds", c_double),
+        ("timed_loop_seconds", c_double),
     ]
 
 
@@ -185,6 +186,7 @@ class NativeMaster:
             values=record[:n_rows, : len(layout.record_slots)].copy(),
             steps=run.steps_done,
             loop_seconds=run.loop_seconds,
+            timed_loop_seconds=run.timed_loop_seconds,
             step_seconds={names[k]: self.components[k].step_seconds for k in range(len(names))},
             call_seconds={names[k]: self.components[k].call_seconds for k in range(len(names))},
         )

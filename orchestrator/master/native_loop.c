@@ -31,9 +31,13 @@ typedef struct {
     int n_outputs;
     const fmi2ValueReference *output_vr;
     int output_offset;        /* outputs land in buffer[output_offset .. + n_outputs) */
-    double step_seconds;      /* time inside fmi2DoStep */
-    double call_seconds;      /* time inside set + step + get */
+    double step_seconds;      /* time inside fmi2DoStep (estimated from the timed steps) */
+    double call_seconds;      /* time inside set + step + get (estimated from the timed steps) */
 } LoopComponent;
+
+/* The per-component times are measured on every TIMED_EVERY-th step and scaled to all steps: three
+ * clock reads per component and step cost about 0.3 us of a 10 us step, and the steps are alike. */
+#define TIMED_EVERY 16
 
 typedef struct {
     int n_components;
@@ -69,6 +73,7 @@ typedef struct {
     int fmi_status;
     double failure_time;
     double loop_seconds;
+    double timed_loop_seconds; /* the timed steps' own duration, scaled like the component times */
 } LoopRun;
 
 enum { FAIL_NONE, FAIL_FMU, FAIL_NAN, FAIL_LIMIT, FAIL_CANCELLED };
@@ -99,20 +104,30 @@ static void gather_inputs(const LoopRun *run, LoopComponent *c, const double *so
     }
 }
 
-static int step_component(LoopRun *run, LoopComponent *c, double t) {
-    double t0 = now();
+static int step_component(LoopRun *run, LoopComponent *c, double t, int timed) {
+    double t0 = timed ? now() : 0.0;
     fmi2Status status = fmi2OK;
     if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
     if (status < fmi2Discard) {
-        double t1 = now();
+        double t1 = timed ? now() : 0.0;
         status = c->do_step(c->component, t, run->step, fmi2True);
-        c->step_seconds += now() - t1;
+        if (timed) c->step_seconds += now() - t1;
     }
     if (status < fmi2Discard && c->n_outputs > 0) {
         status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, run->buffer + c->output_offset);
     }
-    c->call_seconds += now() - t0;
+    if (timed) c->call_seconds += now() - t0;
     return (int)status;
+}
+
+/* The sums over the timed steps, scaled to all `steps` (attempted) steps. */
+static void scale_times(LoopRun *run, long steps, long timed_steps) {
+    double factor = timed_steps > 0 ? (double)steps / (double)timed_steps : 0.0;
+    run->timed_loop_seconds *= factor;
+    for (int k = 0; k < run->n_components; k++) {
+        run->components[k].step_seconds *= factor;
+        run->components[k].call_seconds *= factor;
+    }
 }
 
 static int check_signals(LoopRun *run) {
@@ -136,7 +151,10 @@ EXPORT int cosim_loop_run(LoopRun *run) {
     double loop_start = now();
     size_t bytes = (size_t)run->n_buffer * sizeof(double);
     double t = run->start;
+    long timed_steps = 0;
+    double timed_from = 0.0;
     run->failure = FAIL_NONE;
+    run->timed_loop_seconds = 0.0;
     run->steps_done = 0;
     run->rows_written = 0;
     record_row(run, t);
@@ -147,15 +165,19 @@ EXPORT int cosim_loop_run(LoopRun *run) {
         memcpy(run->at_previous_step, run->at_step_start, bytes);
         memcpy(run->at_step_start, run->buffer, bytes);
         const double *source = run->jacobi ? run->at_step_start : run->buffer;
+        int timed = step % TIMED_EVERY == TIMED_EVERY - 1;  /* not the first step, often slower (cold caches) */
+        timed_steps += timed;
+        if (timed) timed_from = now();
         for (int k = 0; k < run->n_components; k++) {
             LoopComponent *c = &run->components[run->order[k]];
             gather_inputs(run, c, source, step > 0);
-            int status = step_component(run, c, t);
+            int status = step_component(run, c, t, timed);
             if (status >= fmi2Discard) { /* a step not done (discard) ends a fixed-step run too */
                 run->failure = FAIL_FMU;
                 run->failed_component = run->order[k];
                 run->fmi_status = status;
                 run->failure_time = t;
+                scale_times(run, step + 1, timed_steps);
                 run->loop_seconds = now() - loop_start;
                 return run->failure;
             }
@@ -165,6 +187,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
         run->steps_done = step + 1;
         int failure = check_signals(run);
         if ((step + 1) % run->decimation == 0 || failure) record_row(run, t);
+        if (timed) run->timed_loop_seconds += now() - timed_from;
         if (failure) {
             run->failure = failure;
             run->failure_time = t;
@@ -178,6 +201,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
             }
         }
     }
+    scale_times(run, run->steps_done, timed_steps);
     run->loop_seconds = now() - loop_start;
     return run->failure;
 }

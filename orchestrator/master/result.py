@@ -18,6 +18,10 @@ class RunResult:
     failure_time: float | None = None
     steps: int = 0
     loop_seconds: float = 0.0  # wall time of the stepping loop
+    # The compiled master times the FMU calls on a sample of the steps and scales the sums to all
+    # steps; this is the sampled steps' own duration scaled alike (what the call times are a share of).
+    # None: every step was timed (the reference master), the share is of loop_seconds.
+    timed_loop_seconds: float | None = None
     step_seconds: dict[str, float] = field(default_factory=dict)  # per component, inside fmi2DoStep
     call_seconds: dict[str, float] = field(default_factory=dict)  # per component, set + step + get
 
@@ -39,10 +43,15 @@ class RunResult:
         return self.steps / self.loop_seconds if self.loop_seconds > 0 else float("nan")
 
     @property
+    def timed_seconds(self) -> float:
+        """The loop time the per-component times are shares of (s)."""
+        return self.loop_seconds if self.timed_loop_seconds is None else self.timed_loop_seconds
+
+    @property
     def orchestration_share(self) -> float:
         """Share of the loop's wall time spent outside FMU calls (gathering, recording, checks)."""
         inside = sum(self.call_seconds.values())
-        return 1.0 - inside / self.loop_seconds if self.loop_seconds > 0 else float("nan")
+        return 1.0 - inside / self.timed_seconds if self.timed_seconds > 0 else float("nan")
 
 
 def failure_reason(kind: int, component: str | None, signal: str | None, time: float, detail: str = "") -> str:

@@ -114,8 +114,8 @@ def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
                      f"{1e6 * result.loop_seconds / max(result.steps, 1):.1f} us per step)")
     else:
         lines.append(f"{name}: {result.status} after {simulated:.3f} s simulated: {result.reason}")
-    if result.loop_seconds > 0:
-        shares = ", ".join(f"{k} {100 * v / result.loop_seconds:.0f} %" for k, v in
+    if result.timed_seconds > 0:
+        shares = ", ".join(f"{k} {100 * v / result.timed_seconds:.0f} %" for k, v in
                            sorted(result.step_seconds.items(), key=lambda kv: -kv[1]))
         lines.append(f"  time in fmi2DoStep: {shares}; outside FMU calls {100 * result.orchestration_share:.0f} %")
     return lines
