@@ -50,6 +50,7 @@ extern const VarInfo model_integer_vars[];
 extern const VarInfo model_boolean_vars[];
 extern const VarInfo model_string_vars[];
 extern const int model_state_index[];      /* R_ index of each continuous state */
+extern const unsigned char model_real_plain_input[]; /* 1: a Real input without min/max */
 extern const int model_derivative_index[]; /* R_ index of its derivative */
 
 typedef enum {

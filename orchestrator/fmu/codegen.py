@@ -229,6 +229,10 @@ def model_vars_source(table: ModelTable) -> str:
         out.append(f"const VarInfo {_TABLE[type_name]}[{max(len(rows), 1)}] = {{")
         out += [_var_info(v) for v in rows] or ['    {"", CAUSALITY_LOCAL, VARIABILITY_CONSTANT, 0.0, NULL, 0, 0, 0.0, 0.0, NULL, 0},']
         out.append("};")
+    reals = table.of_type("Real")
+    plain = [int(v.causality == "input" and v.variability != "constant" and v.min is None and v.max is None)
+             for v in reals] or [0]
+    out.append(f"const unsigned char model_real_plain_input[{len(plain)}] = {{{', '.join(map(str, plain))}}};")
     by_name = table.by_name()
     states = [v.index for v in table.states] or [0]
     ders = [by_name[f"der({v.name})"].index for v in table.states] or [0]

@@ -162,8 +162,10 @@ EXPORT int cosim_loop_run(LoopRun *run) {
     memcpy(run->at_previous_step, run->buffer, bytes);
     for (long step = 0; step < run->n_steps; step++) {
         if (!run->accumulate_time) t = run->start + (double)step * run->step;
-        memcpy(run->at_previous_step, run->at_step_start, bytes);
-        memcpy(run->at_step_start, run->buffer, bytes);
+        if (run->jacobi || run->extrapolation) { /* the snapshots only these read */
+            memcpy(run->at_previous_step, run->at_step_start, bytes);
+            memcpy(run->at_step_start, run->buffer, bytes);
+        }
         const double *source = run->jacobi ? run->at_step_start : run->buffer;
         int timed = step % TIMED_EVERY == TIMED_EVERY - 1;  /* not the first step, often slower (cold caches) */
         timed_steps += timed;

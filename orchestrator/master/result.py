@@ -31,9 +31,7 @@ class RunResult:
 
     def frame(self) -> pd.DataFrame:
         """A DataFrame with a `time` column and one column per recorded signal."""
-        frame = pd.DataFrame(self.values, columns=self.columns)
-        frame.insert(0, "time", self.time)
-        return frame
+        return pd.DataFrame(np.column_stack([self.time, self.values]), columns=["time", *self.columns])
 
     def signal(self, name: str) -> np.ndarray:
         return self.values[:, self.columns.index(name)]

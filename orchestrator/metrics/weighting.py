@@ -124,6 +124,7 @@ def weighting_response(f: np.ndarray | float, weighting: str) -> tuple[np.ndarra
     return np.abs(response), np.degrees(np.angle(response))
 
 
+@functools.lru_cache(maxsize=None)
 def settling_time(weighting: str) -> float:
     """Time in s for the slowest mode of the weighting to decay to SETTLING_DECAY (1 %) of its start.
 
@@ -158,6 +159,13 @@ def _design(name: str, fs: float) -> tuple[np.ndarray, int]:
     return np.vstack(rows), up  # cached: callers must not modify it (sosfilt needs it writeable)
 
 
+@functools.lru_cache(maxsize=16)
+def _interpolator(up: int) -> np.ndarray:
+    """The anti-imaging FIR resample_poly designs for an up-sampling by `up` (its default Kaiser
+    window, beta 5, 2 * 10 * up + 1 taps), designed once instead of on every call."""
+    return sps.firwin(2 * 10 * up + 1, 1.0 / up, window=("kaiser", 5.0))
+
+
 def digital_filter(fs: float, weighting: str) -> tuple[np.ndarray, int]:
     """The filter `weight` applies for input rate `fs` Hz: (sos at the internal rate m·fs, m)."""
     sos, up = _design(lookup(weighting).name, _checks.rate("fs", fs))
@@ -177,5 +185,5 @@ def weight(a: np.ndarray, fs: float, weighting: str) -> np.ndarray:
     x = x - x[0]
     if up == 1:
         return sps.sosfilt(sos, x)
-    fine = sps.resample_poly(x, up, 1, padtype="edge")
+    fine = sps.resample_poly(x, up, 1, padtype="edge", window=_interpolator(up))
     return sps.sosfilt(sos, fine)[::up]

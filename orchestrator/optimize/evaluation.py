@@ -42,8 +42,14 @@ def design_parameters(config: OptimizeConfig, x: np.ndarray) -> dict[tuple[str, 
     return values
 
 
+# An evaluation reads only the metrics' signals (recorded whatever the patterns say) and, in the
+# slope test, the tire loads and the roll: recording the base run's other signals would only cost.
+BASE_RECORD = "record.signals=[]"
+SLOPE_RECORD = "record.signals=[body.roll, tire.tire_fz_*]"
+
+
 def build_base_system(config: OptimizeConfig) -> System:
-    run_config, loaded = read_run_config(config.base, config.base_overrides)
+    run_config, loaded = read_run_config(config.base, [*config.base_overrides, BASE_RECORD])
     return build_system(run_config, loaded)
 
 
@@ -63,6 +69,7 @@ def slope_overrides(config: OptimizeConfig, track: float) -> list[str]:
         f"experiment.step={slope.step!r}",
         f"experiment.stop={slope.ramp + slope.settle!r}",
         "metrics.enabled=false",
+        SLOPE_RECORD,
     ]
 
 

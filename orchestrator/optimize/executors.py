@@ -131,12 +131,15 @@ class LocalExecutor:
         """Evaluate `designs`; `on_result(index, record)` is called as each one finishes."""
         queue = list(enumerate(designs))
         queue.reverse()
+        def dispatch(worker: _Worker) -> None:
+            if worker.task is None and queue:
+                index, x = queue.pop()
+                worker.connection.send((index, [float(v) for v in x]))
+                worker.task = (index, x, time.perf_counter())
+
         while queue or any(w.task for w in self.workers):
             for worker in self.workers:
-                if worker.task is None and queue:
-                    index, x = queue.pop()
-                    worker.connection.send((index, [float(v) for v in x]))
-                    worker.task = (index, x, time.perf_counter())
+                dispatch(worker)
             busy = [w for w in self.workers if w.task]
             now = time.perf_counter()
             next_deadline = min(w.task[2] + self.timeout for w in busy) - now
@@ -154,6 +157,7 @@ class LocalExecutor:
                         record = None
                     if record is not None:
                         worker.task = None
+                        dispatch(worker)  # first: the worker simulates while the result is archived
                         on_result(index, record)
                         continue
                 if worker.process.sentinel in ready or not worker.process.is_alive():
