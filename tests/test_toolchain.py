@@ -215,6 +215,27 @@ def test_parameter_out_of_range_is_refused_and_stepping_after_an_error_fails(fmu
         slave.freeInstance()
 
 
+def test_inputs_are_set_fast_but_nan_and_bad_references_are_refused(fmus, tmp_path):
+    """fmi2SetReal's fast path (inputs without a range, model_real_plain_input) still refuses NaN and
+    value references that are not Reals, with the generic path's messages; a set input is read back."""
+    slave, vr, log = _slave(fmus["tire_point"], tmp_path)
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        slave.setReal([vr["hub_z_fl"], vr["hub_z_rr"]], [0.61, 0.62])
+        assert slave.getReal([vr["hub_z_fl"], vr["hub_z_rr"]]) == [0.61, 0.62]
+        with pytest.raises(Exception):
+            slave.setReal([vr["hub_z_fl"]], [float("nan")])
+        assert "variable 'hub_z_fl': value is NaN" in log.last_error()
+        slave.reset()
+        with pytest.raises(Exception):
+            slave.setReal([10_000], [1.0])
+        assert "value reference 10000 is not a Real variable of this FMU" in log.last_error()
+    finally:
+        slave.freeInstance()
+
+
 def test_outputs_cannot_be_set(fmus, tmp_path):
     slave, vr, log = _slave(fmus["tire_point"], tmp_path)
     try:
