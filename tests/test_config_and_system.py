@@ -10,6 +10,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -269,6 +270,27 @@ def test_failed_simulation_exits_1_with_reason_time_and_partial_series(tmp_path,
     assert run["status"] == "failed" and 0 < run["failure_time"] < 20
     frame = pd.read_parquet(out / "timeseries.parquet")
     assert 0 < len(frame) < 20001 and frame["time"].iloc[-1] == pytest.approx(run["failure_time"])
+
+
+@pytest.mark.parametrize("master", ["native", "reference"])
+def test_a_signal_that_turns_nan_stops_the_run_as_diverged(fmus, master):
+    """The crash_probe fixture's output turns NaN at 0.5 s (nan_after): both masters stop at the step
+    that produced it, naming the signal and the time, and keep the rows before it."""
+    from orchestrator.master import Simulator
+
+    config, loaded = read_run_config(configs_dir() / "tests" / "xt28_crash_probe.yaml",
+                                     ["components.probe.parameters.nan_after=0.5", "record.signals=[probe.y]",
+                                      "experiment.stop=1.0"])
+    simulator = Simulator(build_system(config, loaded))
+    try:
+        result = simulator.run(master=master)
+    finally:
+        simulator.close()
+    assert result.status == "failed"
+    assert result.reason == "probe.y is not finite at t = 0.5 s (the simulation diverged)"
+    assert result.failure_time == pytest.approx(0.5)
+    assert result.time[-1] == pytest.approx(0.5) and np.isnan(result.signal("probe.y")[-1])
+    assert np.isfinite(result.signal("probe.y")[:-1]).all() and len(result.time) == 501
 
 
 def test_existing_result_folder_is_not_overwritten_without_force(tmp_path, fmus):

@@ -16,14 +16,21 @@ fmi2Status model_setup(ModelInstance *m) {
     return fmi2OK;
 }
 
+#include <math.h>
+
+static void output_at(ModelInstance *m, double t) {
+    int diverged = m->r[R_nan_after] >= 0.0 && t >= m->r[R_nan_after];
+    m->r[R_y] = diverged ? NAN : m->r[R_value];
+}
+
 fmi2Status model_update(ModelInstance *m) {
-    m->r[R_y] = m->r[R_value];
+    output_at(m, m->time);
     return fmi2OK;
 }
 
 fmi2Status model_step(ModelInstance *m, double h) {
-    (void)h;
-    return model_update(m);
+    output_at(m, m->time + h);
+    return fmi2OK;
 }
 
 void model_cleanup(ModelInstance *m) { (void)m; }

@@ -180,6 +180,10 @@ typedef struct {
     double cos_arm[NW];  /* cos and sin of each arm angle, computed once per evaluation */
     double sin_arm[NW];
     double cos_pitch, sin_pitch, cos_roll, sin_roll;
+    /* per wheel, from the arm angle: hub position (chassis-CoM-relative, chassis axes) and its first
+     * and second alpha-derivatives, actuator length l and dl/dalpha */
+    double hub_r[NW][3], hub_dr[NW][3], hub_ddr[NW][3];
+    double act_length[NW], act_dlength[NW];
 } ChassisState;
 
 static void chassis_state(const BodyModel *m, const double *state, ChassisState *cs)
@@ -195,6 +199,9 @@ static void chassis_state(const BodyModel *m, const double *state, ChassisState 
     for (int w = 0; w < NW; w++) {
         cs->cos_arm[w] = cos(state[6 + w]);
         cs->sin_arm[w] = sin(state[6 + w]);
+        hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], cs->hub_r[w], cs->hub_dr[w], cs->hub_ddr[w]);
+        actuator_length_cs(m->param, m->cos_mount, m->sin_mount, cs->cos_arm[w], cs->sin_arm[w],
+                           &cs->act_length[w], &cs->act_dlength[w]);
     }
 }
 
@@ -272,6 +279,7 @@ typedef struct PreparedState {
     double A[6][6];              /* chassis block of M; its lower triangle becomes chol(S) */
     double B[NW][6];             /* arm column of M: M[0..5][6 + w] (0 when arms_locked) */
     double inv_d[NW];            /* 1 / M[6 + w][6 + w] (1 when arms_locked) */
+    double inv_l[6];             /* 1 / diagonal of chol(S) */
     double Q_inertial[NDOF];     /* N, N.m: inertial and gravity generalized forces */
 } PreparedState;
 
@@ -384,7 +392,7 @@ static int factor_schur(PreparedState *p)
         for (int k = 0; k < j; k++) diag -= L[j][k] * L[j][k];
         if (!(diag > 0.0)) return -1;
         L[j][j] = sqrt(diag);
-        double inv = 1.0 / L[j][j];
+        double inv = p->inv_l[j] = 1.0 / L[j][j];
         for (int i = j + 1; i < 6; i++) {
             double sum = L[i][j];
             for (int k = 0; k < j; k++) sum -= L[i][k] * L[j][k];
@@ -407,11 +415,11 @@ static void solve_schur(const PreparedState *p, double Q[NDOF])
     }
     for (int i = 0; i < 6; i++) {
         for (int k = 0; k < i; k++) x[i] -= L[i][k] * x[k];
-        x[i] /= L[i][i];
+        x[i] *= p->inv_l[i];
     }
     for (int i = 5; i >= 0; i--) {
         for (int k = i + 1; k < 6; k++) x[i] -= L[k][i] * x[k];
-        x[i] /= L[i][i];
+        x[i] *= p->inv_l[i];
     }
     for (int w = 0; w < NW; w++) {
         double bx = 0.0;
@@ -442,18 +450,15 @@ static void add_applied_forces(const BodyModel *m, const ChassisState *cs, const
     double drive = -p[BP_DRIVE_DAMPING] * (state[U0] - p[BP_SPEED]) / NW;   /* N per hub */
     for (int w = 0; w < NW; w++) {
         const double tire_global[3] = {inputs[NW + w], inputs[2 * NW + w], inputs[3 * NW + w]};
-        double F[3], r[3], dr[3], ddr[3], moment[3], length, dlength;
+        double F[3], moment[3];
         mat_t_vec(cs->R, tire_global, F);
         F[0] += drive;
-        hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
-        cross(r, F, moment);
+        cross(cs->hub_r[w], F, moment);
         for (int k = 0; k < 3; k++) {
             Q[k] += tire_global[k] + cs->R[k][0] * drive;
             Q[3 + k] += moment[k];
         }
-        actuator_length_cs(p, m->cos_mount, m->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length,
-                           &dlength);
-        Q[6 + w] += dot(dr, F) + inputs[w] * dlength;
+        Q[6 + w] += dot(cs->hub_dr[w], F) + inputs[w] * cs->act_dlength[w];
     }
 }
 
@@ -489,16 +494,15 @@ static void accelerations(const BodyModel *m, const ChassisState *cs, const doub
     chassis_point_acceleration(cs, acc_c, du + 3, m->seat, seat_a);
     for (int k = 0; k < 3; k++) accel[k] = seat_a[k] - cs->grav_c[k];
     for (int w = 0; w < NW; w++) {
-        double r[3], dr[3], ddr[3], a[3], cor[3], v_rel[3], a_global[3];
+        const double *r = cs->hub_r[w], *dr = cs->hub_dr[w], *ddr = cs->hub_ddr[w];
+        double a[3], cor[3], v_rel[3];
         double rate = state[U0 + 6 + w];
-        hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
         chassis_point_acceleration(cs, acc_c, du + 3, r, a);
         for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
         cross(cs->omega, v_rel, cor);
         for (int k = 0; k < 3; k++)
             a[k] += 2.0 * cor[k] + ddr[k] * rate * rate + dr[k] * du[6 + w];
-        mat_vec(cs->R, a, a_global);
-        accel[3 + w] = a_global[2];
+        accel[3 + w] = cs->R[2][0] * a[0] + cs->R[2][1] * a[1] + cs->R[2][2] * a[2];   /* global Z */
     }
 }
 
@@ -657,45 +661,52 @@ static void point_global(const ChassisState *cs, const double *state, const doub
     }
 }
 
+/** Global Z and Z velocity of a chassis-fixed point at r (chassis-CoM-relative). */
+static void chassis_point_z(const ChassisState *cs, const double *state, const double r[3], double *z,
+                            double *vz)
+{
+    double wxr[3];
+    cross(cs->omega, r, wxr);
+    *z = state[2] + cs->R[2][0] * r[0] + cs->R[2][1] * r[1] + cs->R[2][2] * r[2];
+    *vz = state[U0 + 2] + cs->R[2][0] * wxr[0] + cs->R[2][1] * wxr[1] + cs->R[2][2] * wxr[2];
+}
+
 static void wheel_outputs(const BodyModel *m, const ChassisState *cs, const double *state,
                           int w, double *out)
 {
-    const double *p = m->param;
-    const double zero[3] = {0.0, 0.0, 0.0};
-    double r[3], dr[3], ddr[3], v_rel[3], pos[3], vel[3], length, dlength;
+    double v_rel[3], pos[3], vel[3], z, vz;
     double alpha = state[6 + w], rate = state[U0 + 6 + w];
-    hub_position_cs(m, w, cs->cos_arm[w], cs->sin_arm[w], r, dr, ddr);
-    for (int k = 0; k < 3; k++) v_rel[k] = dr[k] * rate;
-    point_global(cs, state, r, v_rel, pos, vel);
+    for (int k = 0; k < 3; k++) v_rel[k] = cs->hub_dr[w][k] * rate;
+    point_global(cs, state, cs->hub_r[w], v_rel, pos, vel);
     out[BO_HUB_X + w] = pos[0];
     out[BO_HUB_Y + w] = pos[1];
     out[BO_HUB_Z + w] = pos[2];
     out[BO_HUB_VX + w] = vel[0];
     out[BO_HUB_VZ + w] = vel[2];
-    actuator_length_cs(p, m->cos_mount, m->sin_mount, cs->cos_arm[w], cs->sin_arm[w], &length, &dlength);
     out[BO_ARM_ANGLE + w] = alpha;
     out[BO_ARM_RATE + w] = rate;
-    out[BO_ACT_LENGTH + w] = length;
-    out[BO_ACT_RATE + w] = dlength * rate;
-    point_global(cs, state, m->unit_point[w], zero, pos, vel);
-    out[BO_CHASSIS_VZ + w] = vel[2];
-    point_global(cs, state, m->pivot[w], zero, pos, vel);
-    out[BO_CLEARANCE + w] = pos[2] - p[BP_UNDERSIDE_BELOW_PIVOT];
+    out[BO_ACT_LENGTH + w] = cs->act_length[w];
+    out[BO_ACT_RATE + w] = cs->act_dlength[w] * rate;
+    chassis_point_z(cs, state, m->unit_point[w], &z, &vz);
+    out[BO_CHASSIS_VZ + w] = vz;
+    chassis_point_z(cs, state, m->pivot[w], &z, &vz);
+    out[BO_CLEARANCE + w] = z - m->param[BP_UNDERSIDE_BELOW_PIVOT];
     out[BO_TIRE_FZ_STATIC + w] = m->tire_fz_static[w];
     out[BO_ACT_FORCE_STATIC + w] = m->act_force_static[w];
 }
 
 /** Chassis quantities at `state`: those of the last step's final evaluation when it is this state. */
-static void chassis_state_at(const BodyModel *m, const double *state, ChassisState *cs)
+static const ChassisState *chassis_state_at(const BodyModel *m, const double *state, ChassisState *scratch)
 {
-    if (m->last_valid && memcmp(m->last->state, state, sizeof m->last->state) == 0) *cs = m->last->cs;
-    else chassis_state(m, state, cs);
+    if (m->last_valid && memcmp(m->last->state, state, sizeof m->last->state) == 0) return &m->last->cs;
+    chassis_state(m, state, scratch);
+    return scratch;
 }
 
 void body_kinematic_outputs(const BodyModel *m, const double *state, const double *accel, double *out)
 {
-    ChassisState cs;
-    chassis_state_at(m, state, &cs);
+    ChassisState scratch;
+    const ChassisState *cs = chassis_state_at(m, state, &scratch);
     for (int k = 0; k < 3; k++)
         out[BO_SEAT_AX + k] = accel ? accel[k] - m->seat_force_static[k] : 0.0;
     out[BO_X_CM] = state[0];
@@ -709,16 +720,15 @@ void body_kinematic_outputs(const BodyModel *m, const double *state, const doubl
     out[BO_PITCH_RATE] = state[U0 + 4];
     out[BO_YAW_RATE] = state[U0 + 5];
     for (int w = 0; w < NW; w++) {
-        wheel_outputs(m, &cs, state, w, out);
+        wheel_outputs(m, cs, state, w, out);
         out[BO_HUB_AZ + w] = accel ? accel[3 + w] : 0.0;
     }
 }
 
 void body_energy_and_momentum(const BodyModel *m, const double *state, double *energy, double H[3])
 {
-    ChassisState cs;
-    chassis_state_at(m, state, &cs);
-    energy_and_momentum(m, &cs, state, energy, H);
+    ChassisState scratch;
+    energy_and_momentum(m, chassis_state_at(m, state, &scratch), state, energy, H);
 }
 
 void body_outputs(const BodyModel *m, const double *state, const double *accel, double *out)

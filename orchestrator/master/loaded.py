@@ -188,11 +188,11 @@ class LoadedSystem:
                 if layout.output_vrs:
                     values = self._call(k, "fmi2GetReal", self.slaves[k].getReal, layout.output_vrs)
                     buffer[layout.output_offset:layout.output_offset + len(values)] = values
-            change = np.abs(buffer - before)
-            scale = np.maximum(np.abs(buffer), 1.0)
             if not np.all(np.isfinite(buffer)):
                 bad = self.layout.slots[int(np.argmax(~np.isfinite(buffer)))]
                 raise SimulationError(f"initialization: {bad} is not finite")
+            change = np.abs(buffer - before)
+            scale = np.maximum(np.abs(buffer), 1.0)
             if np.all(change <= experiment.init_tolerance * scale):
                 return
         worst = int(np.argmax(change / scale))

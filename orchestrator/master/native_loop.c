@@ -131,10 +131,14 @@ static void scale_times(LoopRun *run, long steps, long timed_steps) {
 }
 
 static int check_signals(LoopRun *run) {
-    for (int k = 0; k < run->n_buffer; k++) {
-        if (isnan(run->buffer[k]) || isinf(run->buffer[k])) {
-            run->failed_signal = k;
-            return FAIL_NAN;
+    double probe = 0.0; /* x * 0 is NaN exactly when x is NaN or infinite: one test per step, no branch per value */
+    for (int k = 0; k < run->n_buffer; k++) probe += run->buffer[k] * 0.0;
+    if (probe != 0.0) {
+        for (int k = 0; k < run->n_buffer; k++) {
+            if (isnan(run->buffer[k]) || isinf(run->buffer[k])) {
+                run->failed_signal = k;
+                return FAIL_NAN;
+            }
         }
     }
     for (int k = 0; k < run->n_limits; k++) {
