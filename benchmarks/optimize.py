@@ -1,6 +1,7 @@
 """The passive test-track optimization (configs/optimize/passive_track.yaml), timed.
 
-Each evaluation simulates 15 s of the non-linear XT28 at a 1 ms step plus the 4 s static slope test.
+Each evaluation simulates 15 s of the non-linear XT28 at a 1 ms step plus the static slope test
+(3 s by dynamic relaxation at a 4 ms step).
 Runs the optimization with 1 and with 2 local workers side by side (same seed, same designs) and
 prints evaluations per second, the ratio, and where the time goes (simulation, metrics, orchestration,
 algorithm). The issue's full size is 30 x 100; `--pop/--gen` make a shorter measurement.
@@ -25,9 +26,8 @@ from orchestrator.paths import configs_dir
 CONFIG = configs_dir() / "optimize" / "passive_track.yaml"
 
 
-def split_of_one_evaluation() -> dict[str, float]:
-    """Time of one evaluation's parts, measured in this process on the default design."""
-    from orchestrator.master import Simulator
+def split_of_one_evaluation(repeat: int = 7) -> dict[str, float]:
+    """Time of one evaluation's parts (median of `repeat`), measured in this process on the default design."""
     from orchestrator.metrics.run_metrics import evaluate as run_metrics
     from orchestrator.optimize.evaluation import CosimEvaluator, design_parameters
     from orchestrator.optimize.spec import read_optimize_config
@@ -37,17 +37,20 @@ def split_of_one_evaluation() -> dict[str, float]:
     x = np.array([(v.lower + v.upper) / 2 for v in config.variables])
     parameters = design_parameters(config, x)
     evaluator.metrics(x)  # warm up
-    t0 = time.perf_counter()
-    result = evaluator.simulator.run(parameters=parameters)
-    t1 = time.perf_counter()
-    run_metrics(result.frame(), evaluator.metrics_config)
-    t2 = time.perf_counter()
-    evaluator.slope_response(parameters)
-    t3 = time.perf_counter()
+    rows = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = evaluator.simulator.run(parameters=parameters)
+        t1 = time.perf_counter()
+        run_metrics(result.frame(), evaluator.metrics_config)
+        t2 = time.perf_counter()
+        evaluator.slope_response(parameters)
+        t3 = time.perf_counter()
+        rows.append((t1 - t0, t2 - t1, t3 - t2, result.loop_seconds))
     evaluator.close()
-    del Simulator
-    return {"simulation (15 s run)": t1 - t0, "metrics": t2 - t1, "slope test (4 s run)": t3 - t2,
-            "inside the stepping loop": result.loop_seconds}
+    median = np.median(np.array(rows), axis=0)
+    return {"simulation (15 s run)": median[0], "metrics": median[1], "slope test (3 s at 4 ms)": median[2],
+            "inside the stepping loop": median[3]}
 
 
 def timed_run(workers: int, pop: int, gen: int) -> dict:

@@ -472,6 +472,18 @@ def test_variable_driving_an_unknown_parameter(tmp_path, capsys, fmus):  # noqa:
     assert not out.exists()
 
 
+@pytest.mark.parametrize("override, expected", [
+    ("slope.ramps=1", "slope.ramps: unknown key (did you mean 'ramp'?); expected one of enabled, angle_deg, ramp"),
+    ("algorithm.pop_size=-1", "algorithm.pop_size: Input should be greater than or equal to 2 (found -1)"),
+    ("evaluation.timeot=5", "evaluation.timeot: unknown key (did you mean 'timeout'?); expected one of timeout, penalty"),
+])
+def test_bad_key_or_value_is_named_with_the_nearest_key(tmp_path, capsys, override, expected):
+    assert optimize(PASSIVE, "--out", tmp_path / "out", "--set", override) == 2
+    err = capsys.readouterr().err
+    assert f"--set: {expected}" in err, err
+    assert not (tmp_path / "out").exists()
+
+
 def test_objective_that_is_not_a_metric(tmp_path, capsys, fmus):  # noqa: ARG001
     out = tmp_path / "out"
     assert optimize(PASSIVE, "--out", out, "--set", "objectives=[a_v, tire_force_rms]") == 2

@@ -12,7 +12,8 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.errors import InputError, did_you_mean
+from orchestrator.config.validation import explain
+from orchestrator.errors import InputError
 
 ParameterValue = float | int | bool | str
 WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
@@ -118,32 +119,13 @@ def expand_wheels(connection: Connection) -> list[tuple[str, str]]:
     return [(connection.source.replace("*", w), connection.target.replace("*", w)) for w in WHEELS]
 
 
-def _field_names(model: type[BaseModel]) -> list[str]:
-    return [f.alias or name for name, f in model.model_fields.items()]
-
-
 def _explain(error: dict, loaded: LoadedConfig) -> str:
     loc = tuple(str(p) for p in error["loc"])
-    where = ".".join(loc)
     origin = loaded.origin(loc)
-    kind = error["type"]
-    if kind == "extra_forbidden":
-        parent_model = {
-            (): RunConfig, ("experiment",): Experiment, ("record",): Record,
-        }.get(loc[:-1])
-        if parent_model is None and len(loc) == 3 and loc[0] == "components":
-            parent_model = Component
-        if parent_model is None and len(loc) == 4 and loc[0] == "connections":
-            parent_model = Connection
-        options = _field_names(parent_model) if parent_model else []
-        return f"{origin}: {where}: unknown key{did_you_mean(loc[-1], options)}" + (
-            f"; expected one of {', '.join(options)}" if options else "")
-    if kind == "value_error":  # a check across keys: blame the main file if it wrote any of them
+    if error["type"] == "value_error":  # a check across keys: blame the main file if it wrote any of them
         written = [o for p, o in loaded.origins.items() if p[: len(loc)] == loc]
         origin = str(loaded.path) if str(loaded.path) in written else origin
-    value = error.get("input")
-    shown = "" if kind == "missing" or isinstance(value, dict) else f" (found {value!r})"
-    return f"{origin}: {where}: {error['msg']}{shown}"
+    return f"{origin}: {explain(error, RunConfig)}"
 
 
 def parse_run_config(loaded: LoadedConfig) -> RunConfig:

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from orchestrator.config.loader import read_yaml_mapping
+from orchestrator.config.validation import explain
 from orchestrator.config.vehicle import is_reference, resolve_reference
 from orchestrator.errors import InputError, did_you_mean
 
@@ -231,7 +232,7 @@ def load_table(folder: Path) -> ModelTable:
         spec = ModelSpec.model_validate(raw)
     except ValidationError as e:
         first = e.errors()[0]
-        raise InputError(f"{path}: {_describe_location(raw, first['loc'])}: {first['msg']}") from None
+        raise InputError(f"{path}: {explain(first, ModelSpec, _describe_location(raw, first['loc']))}") from None
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
     for source in spec.sources:

@@ -38,6 +38,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from orchestrator.config.loader import read_yaml_mapping
+from orchestrator.config.validation import explain
 from orchestrator.config.vehicle import vehicle_file
 from orchestrator.errors import BuildError, InputError
 from orchestrator.fmu import codegen, model_table
@@ -66,8 +67,7 @@ def _read_spec(folder: Path) -> PythonModelSpec:
     try:
         spec = PythonModelSpec.model_validate(raw)
     except ValidationError as e:
-        first = e.errors()[0]
-        raise InputError(f"{path}: {'.'.join(str(p) for p in first['loc'])}: {first['msg']}") from None
+        raise InputError(f"{path}: {explain(e.errors()[0], PythonModelSpec)}") from None
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
     if not spec.name.isidentifier():

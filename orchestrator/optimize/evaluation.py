@@ -20,7 +20,6 @@ import numpy as np
 from orchestrator.config.schema import read_run_config
 from orchestrator.errors import CosimError, InputError, did_you_mean
 from orchestrator.master import Simulator
-from orchestrator.metrics.run_metrics import evaluate as run_metrics
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
 from orchestrator.paths import configs_dir
 from orchestrator.system import System, build_system
@@ -128,6 +127,8 @@ class CosimEvaluator:
         result = self.simulator.run(parameters=parameters)
         if not result.ok:
             raise CosimError(result.reason)
+        from orchestrator.metrics.run_metrics import evaluate as run_metrics  # workers only (scipy.signal: 2 s)
+
         values = run_metrics(result.frame(), self.metrics_config)
         if self.slope_simulator is not None:
             values.update(self.slope_response(parameters))

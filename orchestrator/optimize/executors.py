@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import multiprocessing as mp
+import os
 import signal
 import socket
 import time
@@ -56,6 +57,10 @@ def _worker_main(config_json: str, connection: Connection) -> None:
         task, x = message
         connection.send(("result", task, evaluate_design(evaluator, np.asarray(x))))
     evaluator.close()
+    connection.close()
+    # Nothing is left to flush (results went through the pipe; only the parent writes files), and
+    # tearing down an interpreter that holds scipy, pandas and the FMUs takes most of a second.
+    os._exit(0)
 
 
 class _Worker:
@@ -66,6 +71,7 @@ class _Worker:
         self.process.start()
         child.close()
         self.task: tuple[int, np.ndarray, float] | None = None  # (index, design, started)
+        self.stop_asked = False
 
     @property
     def name(self) -> str:
@@ -78,14 +84,19 @@ class _Worker:
         if kind == "init_error":
             raise InputError(f"worker could not load the problem: {detail}")
 
-    def stop(self, kill: bool = False) -> None:
-        if kill:
-            self.process.kill()
-        else:
+    def ask_to_stop(self) -> None:
+        if not self.stop_asked:
+            self.stop_asked = True
             try:
                 self.connection.send(None)
             except (BrokenPipeError, OSError):
                 pass
+
+    def stop(self, kill: bool = False) -> None:
+        if kill:
+            self.process.kill()
+        else:
+            self.ask_to_stop()
         self.process.join(timeout=10)
         if self.process.is_alive():
             self.process.kill()
@@ -172,6 +183,8 @@ class LocalExecutor:
                     on_result(index, failed_record(x, f"timed out after {self.timeout:g} s", name, self.timeout))
 
     def close(self) -> None:
+        for worker in self.workers:  # all asked first, then all awaited: they exit in parallel
+            worker.ask_to_stop()
         for worker in self.workers:
             worker.stop()
         self.workers = []

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from orchestrator.provenance import git_revision, host, versions
 from orchestrator.optimize.front import feasible_front
 from orchestrator.optimize.spec import OptimizeConfig
+from orchestrator.provenance import git_revision, host, versions
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -37,13 +37,11 @@ def pareto_frame(config: OptimizeConfig, front: list[dict]) -> pd.DataFrame:
 
 def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[dict],
           history: list[tuple[int, int, float]]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # not pyplot: no global figure state, no GUI backend
 
     ok = np.array([r["objectives"] for r in records if r["status"] == "ok"])
-    figure, axes = plt.subplots(figsize=(6, 4.5))
+    figure = Figure(figsize=(6, 4.5))
+    axes = figure.subplots()
     if len(config.objectives) >= 2 and ok.size:
         axes.scatter(ok[:, 0], ok[:, 1], s=8, c="0.7", label="feasible evaluations")
         if front:
@@ -52,13 +50,13 @@ def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[di
         axes.set_xlabel(config.objectives[0])
         axes.set_ylabel(config.objectives[1])
         axes.legend()
-    axes.set_title(config.description[:70] or "Pareto front")
+    axes.set_title(config.description[:80] or "Pareto front", fontsize=8)
     figure.tight_layout()
     figure.savefig(out / ".pareto.png.tmp.png", dpi=110)
-    plt.close(figure)
     os.replace(out / ".pareto.png.tmp.png", out / "pareto.png")
 
-    figure, axes = plt.subplots(figsize=(6, 3.5))
+    figure = Figure(figsize=(6, 3.5))
+    axes = figure.subplots()
     if history:
         generations, _, hv = zip(*history)
         axes.plot(generations, hv, "o-", ms=3)
@@ -66,7 +64,6 @@ def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[di
     axes.set_ylabel("hypervolume")
     figure.tight_layout()
     figure.savefig(out / ".hypervolume.png.tmp.png", dpi=110)
-    plt.close(figure)
     os.replace(out / ".hypervolume.png.tmp.png", out / "hypervolume.png")
 
 
@@ -80,8 +77,6 @@ def write_outputs(out: Path, config: OptimizeConfig, records: list[dict], histor
     if not final:
         return
     _plot(out, config, records, front, history)
-    from orchestrator.provenance import git_revision, host, versions
-
     seconds = (run_info or {}).get("seconds", {})
     evaluated = [r for r in records if r.get("wall_time")]
     info = {

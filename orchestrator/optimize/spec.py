@@ -24,6 +24,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
+from orchestrator.config.validation import explain
 from orchestrator.errors import InputError, did_you_mean
 
 # Metrics an objective or constraint may name (metrics.json of `cosim run`, plus the slope test).
@@ -164,11 +165,8 @@ def read_optimize_config(path: str | Path, overrides: list[str] | None = None) -
         config = OptimizeConfig.model_validate(loaded.data)
     except ValidationError as e:
         error = e.errors()[0]
-        where = ".".join(str(p) for p in error["loc"])
-        fields = list(OptimizeConfig.model_fields)
-        hint = did_you_mean(str(error["loc"][-1]), fields) if error["type"] == "extra_forbidden" else ""
-        raise InputError(f"{loaded.origin(tuple(str(p) for p in error['loc']))}: {where or 'config'}: "
-                         f"{error['msg']}{hint}") from None
+        raise InputError(f"{loaded.origin(tuple(str(p) for p in error['loc']))}: "
+                         f"{explain(error, OptimizeConfig)}") from None
     if config.base is not None:
         base = Path(config.base)
         config.base = str(base if base.is_absolute() else (Path(loaded.origin(("base",))).parent / base).resolve())

@@ -1,0 +1,69 @@
+"""One wording for pydantic's first validation error, for every YAML file the tool reads.
+
+Run configs, optimization configs, FMU variable tables and Python-FMU descriptions are all validated
+by pydantic models; a user sees the first problem as `FILE: KEY.PATH: what is wrong`, an unknown key
+with the nearest valid name and the valid ones, and a wrong value with the value found. The callers
+add the file (or the `--set` that wrote the key); this module says the rest.
+"""
+
+from __future__ import annotations
+
+import types
+import typing
+from typing import Any
+
+from pydantic import BaseModel
+
+from orchestrator.errors import did_you_mean
+
+
+def _model_in(annotation: Any) -> Any:
+    """The annotation with Optional / Union-with-None removed."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(annotation) if a is not type(None)]
+        return options[0] if len(options) == 1 else annotation
+    return annotation
+
+
+def fields(model: type[BaseModel]) -> dict[str, Any]:
+    """The model's fields by the key a file writes (the alias where there is one: `from`, not `source`)."""
+    return {(f.alias or name): f for name, f in model.model_fields.items()}
+
+
+def model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model class that validates the mapping at `loc` below `model` (field names, list indices,
+    dict keys), or None where the path leaves the models."""
+    current: Any = model
+    for part in loc:
+        current = _model_in(current)
+        if isinstance(current, type) and issubclass(current, BaseModel):
+            field = fields(current).get(str(part))
+            if field is None:
+                return None
+            current = field.annotation
+            continue
+        origin = typing.get_origin(current)
+        if origin in (list, tuple):
+            current = typing.get_args(current)[0]
+        elif origin is dict:
+            current = typing.get_args(current)[1]
+        else:
+            return None
+    current = _model_in(current)
+    return current if isinstance(current, type) and issubclass(current, BaseModel) else None
+
+
+def explain(error: dict, model: type[BaseModel], where: str | None = None) -> str:
+    """`KEY.PATH: message` for one pydantic error dict of a `model.model_validate` call. `where`
+    replaces the dotted path (a caller may name a table row instead of its index)."""
+    loc = tuple(error["loc"])
+    where = where or ".".join(str(p) for p in loc) or "top level"
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        parent = model_at(model, loc[:-1])
+        options = list(fields(parent)) if parent else []
+        return (f"{where}: unknown key{did_you_mean(str(loc[-1]), options)}"
+                + (f"; expected one of {', '.join(options)}" if options else ""))
+    value = error.get("input")
+    shown = "" if kind == "missing" or isinstance(value, (dict, list)) else f" (found {value!r})"
+    return f"{where}: {error['msg']}{shown}"
