@@ -2,11 +2,12 @@
 
 Each evaluation simulates 15 s of the non-linear XT28 at a 1 ms step plus the static slope test
 (3 s by dynamic relaxation at a 4 ms step).
-Runs the optimization with 1 and with 2 local workers side by side (same seed, same designs) and
-prints evaluations per second, the ratio, and where the time goes (simulation, metrics, orchestration,
-algorithm). The issue's full size is 30 x 100; `--pop/--gen` make a shorter measurement.
+Runs the issue's full optimization (30 x 100) with 2 local workers and prints its wall time,
+evaluations per second and where the time goes (simulation, metrics, slope test, algorithm); then
+the 2-worker / 1-worker throughput ratio from interleaved short runs (same seed, same designs), with
+the share of CPU time the hypervisor took during each (this machine is shared: its speed drifts).
 
-    python benchmarks/optimize.py [--pop 30] [--gen 100] [--json]
+    python benchmarks/optimize.py [--pop 30] [--gen 100] [--rounds 4] [--round-gen 5] [--json]
 """
 
 from __future__ import annotations
@@ -14,10 +15,12 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
 
+import orchestrator  # noqa: F401  (before numpy: one BLAS thread per process, as in `cosim optimize`)
 import numpy as np
 
 from orchestrator.optimize.driver import run_optimization
@@ -63,31 +66,79 @@ def timed_run(workers: int, pop: int, gen: int) -> dict:
         info = json.loads((out / "run.json").read_text())
     return {"workers": workers, "wall": wall, "evaluations": info["evaluations"],
             "per_second": info["evaluations"] / wall, "seconds": info["seconds"],
+            # without the workers' start (about 3 s, a large part of a short run)
+            "per_second_running": info["evaluations"] / info["seconds"]["total"],
             "mean_evaluation": info["mean_evaluation_seconds"]}
+
+
+def cpu_steal() -> float | None:
+    """Cumulative CPU time the hypervisor took from this VM (s, all CPUs), or None off Linux."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()
+    except OSError:
+        return None
+    return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+
+
+def with_steal(run, *args) -> dict:  # noqa: ANN001
+    before = cpu_steal()
+    row = run(*args)
+    after = cpu_steal()
+    row["steal_share"] = None if before is None else (after - before) / (row["wall"] * (os.cpu_count() or 1))
+    return row
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pop", type=int, default=30)
     parser.add_argument("--gen", type=int, default=100)
+    parser.add_argument("--rounds", type=int, default=4, help="interleaved 1- and 2-worker runs for the ratio")
+    parser.add_argument("--round-gen", type=int, default=5, help="generations of each interleaved run")
+    parser.add_argument("--rounds-only", action="store_true", help="skip the full run")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     split = split_of_one_evaluation()
-    one = timed_run(1, args.pop, args.gen)
-    two = timed_run(2, args.pop, args.gen)
-    print(f"passive test-track optimization, population {args.pop} x {args.gen} generations")
-    print(f"{'workers':>8s} {'wall s':>8s} {'evaluations':>12s} {'eval/s':>8s}")
-    for row in (one, two):
-        print(f"{row['workers']:8d} {row['wall']:8.1f} {row['evaluations']:12d} {row['per_second']:8.2f}")
-    print(f"2 workers / 1 worker throughput: {two['per_second'] / one['per_second']:.2f}x")
-    total = two["seconds"]["total"]
-    print(f"2 workers, share of the wall time: evaluations {100 * two['seconds']['evaluations'] / total:.0f} %, "
-          f"algorithm + archive + outputs {100 * two['seconds']['algorithm'] / total:.0f} %")
-    evaluation = sum(v for k, v in split.items() if k != "inside the stepping loop")
-    print("one evaluation, measured alone: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in split.items())
-          + f" (of {1e3 * evaluation:.0f} ms)")
+    full = {} if args.rounds_only else with_steal(timed_run, 2, args.pop, args.gen)
+    if full:
+        report_full(args, full, split)
+    rounds, median = interleaved_rounds(args)
     if args.json:
-        print(json.dumps({"pop": args.pop, "gen": args.gen, "one": one, "two": two, "split": split}))
+        print(json.dumps({"pop": args.pop, "gen": args.gen, "full": full, "rounds": rounds,
+                          "median_ratio": median, "split": split}))
+
+
+def report_full(args: argparse.Namespace, full: dict, split: dict) -> None:
+    print(f"passive test-track optimization, population {args.pop} x {args.gen} generations, 2 workers: "
+          f"{full['wall']:.1f} s, {full['evaluations']} evaluations, {full['per_second']:.2f} evaluations/s"
+          + (f" (hypervisor steal {100 * full['steal_share']:.0f} % of the CPU time)" if full["steal_share"] is not None else ""))
+    total = full["seconds"]["total"]
+    print(f"  share of the wall time: evaluations {100 * full['seconds']['evaluations'] / total:.0f} %, "
+          f"algorithm + archive + outputs {100 * full['seconds']['algorithm'] / total:.0f} %")
+    evaluation = sum(v for k, v in split.items() if k != "inside the stepping loop")
+    print("  one evaluation, measured alone: " + ", ".join(f"{k} {1e3 * v:.0f} ms" for k, v in split.items())
+          + f" (of {1e3 * evaluation:.0f} ms)")
+
+
+def interleaved_rounds(args: argparse.Namespace) -> tuple[list[dict], float]:
+    """The 2-worker / 1-worker ratio from interleaved short runs: this machine's speed drifts by tens
+    of percent over minutes (other tenants), so two long runs one after the other do not compare.
+    Rates exclude the workers' start, which is not what the ratio is about."""
+    print(f"2 workers against 1, {args.rounds} interleaved rounds of {args.pop} x {args.round_gen} "
+          "(evaluations/s once the workers run):")
+    print(f"{'round':>6s} {'1 worker eval/s':>16s} {'2 workers eval/s':>17s} {'ratio':>6s} {'steal':>6s}")
+    rounds = []
+    for k in range(args.rounds):
+        one = with_steal(timed_run, 1, args.pop, args.round_gen)
+        two = with_steal(timed_run, 2, args.pop, args.round_gen)
+        ratio = two["per_second_running"] / one["per_second_running"]
+        steal = [r["steal_share"] for r in (one, two) if r["steal_share"] is not None]
+        rounds.append({"one": one, "two": two, "ratio": ratio})
+        print(f"{k + 1:6d} {one['per_second_running']:16.2f} {two['per_second_running']:17.2f} {ratio:6.2f}"
+              + (f" {100 * max(steal):5.0f}%" if steal else ""))
+    median = float(np.median([r["ratio"] for r in rounds]))
+    print(f"2 workers / 1 worker throughput, median of {args.rounds} rounds: {median:.2f}x "
+          "(steal: the largest share of CPU time the hypervisor took in the round's two runs)")
+    return rounds, median
 
 
 if __name__ == "__main__":
