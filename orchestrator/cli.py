@@ -76,6 +76,11 @@ def _optimize(args: argparse.Namespace) -> int:
                             scheduler=args.scheduler, resume=args.resume)
 
 
+
+def _add_set(parser: argparse.ArgumentParser, help_text: str) -> None:
+    """The `--set KEY=VALUE` option every config-reading command takes (repeatable, values as YAML)."""
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=help_text)
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -92,8 +97,7 @@ def parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a co-simulation config (or an SSP) and write a result folder")
     run.add_argument("config", help="run config (.yaml) or System Structure Package (.ssp)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a config value, e.g. components.susp.parameters.k_front=90000")
+    _add_set(run, "override a config value, e.g. components.susp.parameters.k_front=90000")
     run.add_argument("--out", help="result folder (default results/CONFIG_NAME)")
     run.add_argument("--force", action="store_true", help="replace an existing result folder")
     run.add_argument("--master", choices=("native", "reference"), default="native",
@@ -102,8 +106,7 @@ def parser() -> argparse.ArgumentParser:
 
     metrics = sub.add_parser("metrics", help="recompute DIR/metrics.json from a saved time series")
     metrics.add_argument("folder", help="a result folder of 'cosim run'")
-    metrics.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                         help="change a criterion, e.g. metrics.skip=5 or metrics.exposure=14400")
+    _add_set(metrics, "change a criterion, e.g. metrics.skip=5 or metrics.exposure=14400")
     metrics.set_defaults(func=_metrics)
 
     optimize = sub.add_parser("optimize", help="NSGA-II over the co-simulation (pymoo), in parallel")
@@ -113,15 +116,13 @@ def parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, help="local worker processes (default 2)")
     where.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     optimize.add_argument("--resume", action="store_true", help="continue the optimization in --out")
-    optimize.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                          help="override a config value, e.g. algorithm.pop_size=8")
+    _add_set(optimize, "override a config value, e.g. algorithm.pop_size=8")
     optimize.set_defaults(func=_optimize)
 
     export = sub.add_parser("export-ssp", help="write a run config as an SSP 1.0 System Structure Package")
     export.add_argument("config", help="run config (.yaml)")
     export.add_argument("out", help="the .ssp file to write")
-    export.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a config value before exporting")
+    _add_set(export, "override a config value before exporting")
     export.set_defaults(func=_export_ssp)
     return p
 

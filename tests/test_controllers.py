@@ -103,17 +103,24 @@ def response(simulator: Simulator, road: Path, f: float, parameters: dict) -> tu
             sine_amplitude(t[fit], result.signal("tire.tire_fz_fl")[fit], f) / z_r)
 
 
+def against_passive(quarter, tmp_path, f, gains, law, output):  # noqa: ANN001, ANN201
+    """|output / road amplitude| at f Hz (output 0: sprung acceleration, 1: tire force) for the passive
+    suspension and for the active FMU with k_c = the passive k plus `gains`, each with its analytic
+    quarter-car value (`law`: the analytic model's controller gains): (passive, active, analytic
+    passive, analytic active)."""
+    passive, active = quarter
+    road = write_sine_road(tmp_path / "road.csv", f)
+    measured_p = response(passive, road, f, {})[output]
+    measured_a = response(active, road, f, ZERO_GAINS | {"k_c_front": K} | gains)[output]
+    return measured_p, measured_a, analytic(f, c=C)[output], analytic(f, tau=TAU, **law)[output]
+
+
 @pytest.mark.parametrize("f", [1.0, 1.2, 1.5])
 def test_sky_hook_alone_cuts_sprung_acceleration_at_body_resonance(quarter, tmp_path, f):
     """Active FMU with k_c = the passive k and only b_s (default 37.9 kN s/m) against the passive
     suspension (k, c = 16 kN s/m). Reference: the analytic quarter car (each run within 3 % of it)
     and the passive run (sky-hook at least 40 % lower)."""
-    passive, active = quarter
-    road = write_sine_road(tmp_path / "road.csv", f)
-    acc_p, _ = response(passive, road, f, {})
-    acc_s, _ = response(active, road, f, ZERO_GAINS | {"k_c_front": K, "b_s_front": B_SKY})
-    ref_p, _ = analytic(f, c=C)
-    ref_s, _ = analytic(f, b_s=B_SKY, tau=TAU)
+    acc_p, acc_s, ref_p, ref_s = against_passive(quarter, tmp_path, f, {"b_s_front": B_SKY}, {"b_s": B_SKY}, 0)
     print(f"{f} Hz: |zs''/zr| passive {acc_p:.2f} (analytic {ref_p:.2f}), sky-hook {acc_s:.2f} "
           f"(analytic {ref_s:.2f}) 1/s2")
     assert acc_p == pytest.approx(ref_p, rel=0.03)
@@ -127,12 +134,7 @@ def test_ground_hook_alone_cuts_dynamic_tire_force_at_wheel_hop(quarter, tmp_pat
     suspension. Reference: the analytic quarter car (within 3 %) and the passive run (ground-hook at
     least 8 % lower; analytic: 17 % at 6 Hz, 13 % at 8 Hz). The tire's own damping (c_t = 0.1 k_t)
     over-damps wheel hop, so the gain is modest."""
-    passive, active = quarter
-    road = write_sine_road(tmp_path / "road.csv", f)
-    _, ft_p = response(passive, road, f, {})
-    _, ft_g = response(active, road, f, ZERO_GAINS | {"k_c_front": K, "b_g_front": B_GROUND})
-    _, ref_p = analytic(f, c=C)
-    _, ref_g = analytic(f, b_g=B_GROUND, tau=TAU)
+    ft_p, ft_g, ref_p, ref_g = against_passive(quarter, tmp_path, f, {"b_g_front": B_GROUND}, {"b_g": B_GROUND}, 1)
     print(f"{f} Hz: |F_tire/zr| passive {ft_p:.4g} (analytic {ref_p:.4g}), ground-hook {ft_g:.4g} "
           f"(analytic {ref_g:.4g}) N/m")
     assert ft_p == pytest.approx(ref_p, rel=0.03)

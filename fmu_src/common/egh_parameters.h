@@ -1,9 +1,12 @@
 /* Parameter access shared by the controller FMUs that carry the EGH parameter set (susp_active,
- * susp_semiactive): the arm geometry, per-axle gains, levers and the static vertical force. Include
- * after model.h; it uses the generated R_* indices those two tables have in common.
+ * susp_semiactive): the arm geometry, per-axle gains, levers and the static vertical force, the
+ * sensor feedback of the law with its tire-deflection estimate, and model_update. Include after
+ * model.h; it uses the generated R_* indices those two tables have in common.
  */
 #ifndef EGH_PARAMETERS_H
 #define EGH_PARAMETERS_H
+
+#include <math.h>
 
 #include "egh_law.h"
 #include "pendulum_arm.h"
@@ -40,6 +43,80 @@ static int levelled(const ModelInstance *m) { return m->s[S_control_law][0] == '
 
 static double static_fz(const ModelInstance *m, const ArmGeometry *g, int w) {
     return arm_vertical_force_from_actuator(g, m->r[R_arm_mean_angle], m->r[R_act_force_static(w)]);
+}
+
+static double unsprung_mass(const ModelInstance *m, int w) {
+    return axle_value(m, w, R_unsprung_mass_front, R_unsprung_mass_middle, R_unsprung_mass_rear);
+}
+
+/* Suspension travel z_u - z_s (m) and its rate zu' - zs' (m/s) from the arm angle sensor. */
+static double arm_travel(const ModelInstance *m, const ArmGeometry *g, int w) {
+    return g->length * (sin(m->r[R_arm_angle(w)]) - sin(m->r[R_arm_mean_angle]));
+}
+
+static double arm_travel_rate(const ModelInstance *m, const ArmGeometry *g, int w) {
+    return g->length * cos(m->r[R_arm_angle(w)]) * m->r[R_arm_rate(w)];
+}
+
+/* The tire-deflection estimate both controllers keep per wheel: d = F_tire,est / (k_t + c_t s), set
+ * from the settled inputs at the first step (steady state), with its static value and that of the
+ * measured deflection (ideal_feedback) as the references of z_u - z_r. */
+typedef struct {
+    int started;
+    double d_est[N_WHEELS];       /* estimated tire deflection, m */
+    double d_est_static[N_WHEELS];
+    double d_meas_static[N_WHEELS];
+} DeflectionEstimate;
+
+static double static_deflection_estimate(const ModelInstance *m, const ArmGeometry *g, int w) {
+    return (static_fz(m, g, w) + unsprung_mass(m, w) * m->r[R_gravity]) / m->r[R_tire_stiffness];
+}
+
+/* At the first step: the filter in steady state on f_tire (N, per wheel). */
+static void deflection_start(DeflectionEstimate *e, const ModelInstance *m, const ArmGeometry *g,
+                             const double *f_tire) {
+    if (e->started) return;
+    for (int w = 0; w < N_WHEELS; w++) {
+        e->d_est[w] = f_tire[w] / m->r[R_tire_stiffness];
+        e->d_est_static[w] = static_deflection_estimate(m, g, w);
+        e->d_meas_static[w] = m->r[R_deflection(w)];
+    }
+    e->started = 1;
+}
+
+/* One step of the filter on f_tire (N) with the decay exp(-h c_t / k_t). */
+static void deflection_advance(DeflectionEstimate *e, const ModelInstance *m, int w, double f_tire,
+                               double decay) {
+    e->d_est[w] = lag_advance(e->d_est[w], f_tire / m->r[R_tire_stiffness], decay);
+}
+
+/* The deflection_est output: the filter, or its static value before the first step. */
+static double deflection_output(const DeflectionEstimate *e, const ModelInstance *m, const ArmGeometry *g,
+                                int w) {
+    return e->started ? e->d_est[w] : static_deflection_estimate(m, g, w);
+}
+
+/* The law's feedback for wheel w from the sensor inputs and the deflection estimate. */
+static EghFeedback egh_feedback(const ModelInstance *m, const DeflectionEstimate *e, const ArmGeometry *g,
+                                int w) {
+    EghFeedback f;
+    f.zs_rate = m->r[R_chassis_vz(w)];
+    f.zu_rate = f.zs_rate + arm_travel_rate(m, g, w);
+    f.zs_minus_zu = -arm_travel(m, g, w);
+    if (!e->started) f.zu_minus_zr = 0.0;
+    else if (m->b[B_ideal_feedback]) f.zu_minus_zr = -(m->r[R_deflection(w)] - e->d_meas_static[w]);
+    else f.zu_minus_zr = -(e->d_est[w] - e->d_est_static[w]);
+    f.pitch = m->r[R_pitch];
+    f.roll = m->r[R_roll];
+    return f;
+}
+
+/* model_update of both controllers: the outputs from the state (write_outputs, in each model). */
+static void write_outputs(ModelInstance *m, const void *state);
+
+fmi2Status model_update(ModelInstance *m) {
+    write_outputs(m, m->priv);
+    return fmi2OK;
 }
 
 #endif

@@ -19,36 +19,10 @@
 #include "egh_law.h"
 
 typedef struct {
-    int started;
+    DeflectionEstimate est;
     double f_ctrl[N_WHEELS];     /* applied (lagged) vertical control force, N */
-    double d_est[N_WHEELS];      /* estimated tire deflection, m */
-    double d_est_static[N_WHEELS];
-    double d_meas_static[N_WHEELS];
     double demand[N_WHEELS];     /* F_ctrl, N */
 } State;
-
-
-static double unsprung_mass(const ModelInstance *m, int w) {
-    return axle_value(m, w, R_unsprung_mass_front, R_unsprung_mass_middle, R_unsprung_mass_rear);
-}
-
-static double static_deflection_estimate(const ModelInstance *m, const ArmGeometry *g, int w) {
-    return (static_fz(m, g, w) + unsprung_mass(m, w) * m->r[R_gravity]) / m->r[R_tire_stiffness];
-}
-
-static EghFeedback feedback(const ModelInstance *m, const State *s, const ArmGeometry *g, int w) {
-    double a = m->r[R_arm_angle(w)], a0 = m->r[R_arm_mean_angle];
-    EghFeedback f;
-    f.zs_rate = m->r[R_chassis_vz(w)];
-    f.zu_rate = f.zs_rate + g->length * cos(a) * m->r[R_arm_rate(w)];
-    f.zs_minus_zu = -g->length * (sin(a) - sin(a0));
-    if (!s->started) f.zu_minus_zr = 0.0;
-    else if (m->b[B_ideal_feedback]) f.zu_minus_zr = -(m->r[R_deflection(w)] - s->d_meas_static[w]);
-    else f.zu_minus_zr = -(s->d_est[w] - s->d_est_static[w]);
-    f.pitch = m->r[R_pitch];
-    f.roll = m->r[R_roll];
-    return f;
-}
 
 /* Actuator force for the vertical control force f_ctrl at the current arm angle: the motion ratio
  * applied to F_z,static + f_ctrl, limited to |F| <= force_limit when that is > 0. */
@@ -59,22 +33,18 @@ static double actuator_force(const ModelInstance *m, const ArmGeometry *g, int w
     return f_act;
 }
 
-static void write_outputs(ModelInstance *m, const State *s) {
+static void write_outputs(ModelInstance *m, const void *state) {
+    const State *s = state;
     ArmGeometry g = geometry(m);
     for (int w = 0; w < N_WHEELS; w++) {
         double a = m->r[R_arm_angle(w)];
         double f_act = actuator_force(m, &g, w, s->f_ctrl[w]);
         m->r[R_act_force(w)] = f_act;
-        m->r[R_stroke_z(w)] = g.length * (sin(a) - sin(m->r[R_arm_mean_angle]));
+        m->r[R_stroke_z(w)] = arm_travel(m, &g, w);
         m->r[R_force_demand(w)] = s->demand[w];
         m->r[R_force_z(w)] = arm_vertical_force_from_actuator(&g, a, f_act);
-        m->r[R_deflection_est(w)] = s->started ? s->d_est[w] : static_deflection_estimate(m, &g, w);
+        m->r[R_deflection_est(w)] = deflection_output(&s->est, m, &g, w);
     }
-}
-
-fmi2Status model_update(ModelInstance *m) {
-    write_outputs(m, (const State *)m->priv);
-    return fmi2OK;
 }
 
 fmi2Status model_setup(ModelInstance *m) {
@@ -104,19 +74,12 @@ fmi2Status model_step(ModelInstance *m, double h) {
         double fz = arm_vertical_force_from_actuator(&g, m->r[R_arm_angle(w)], actuator_force(m, &g, w, s->f_ctrl[w]));
         f_tire[w] = tire_force_estimate(unsprung_mass(m, w), m->r[R_hub_az(w)], fz, m->r[R_gravity]);
     }
-    if (!s->started) {
-        for (int w = 0; w < N_WHEELS; w++) {
-            s->d_est[w] = f_tire[w] / m->r[R_tire_stiffness];
-            s->d_est_static[w] = static_deflection_estimate(m, &g, w);
-            s->d_meas_static[w] = m->r[R_deflection(w)];
-        }
-        s->started = 1;
-    }
+    deflection_start(&s->est, m, &g, f_tire);
     for (int w = 0; w < N_WHEELS; w++) {
         EghGains k = gains(m, w);
-        EghFeedback f = feedback(m, s, &g, w);
+        EghFeedback f = egh_feedback(m, &s->est, &g, w);
         s->demand[w] = egh_force(&k, &f, lever_x(m, w), lever_y(m, w), levelled(m));
-        s->d_est[w] = lag_advance(s->d_est[w], f_tire[w] / m->r[R_tire_stiffness], decay_t);
+        deflection_advance(&s->est, m, w, f_tire[w], decay_t);
         s->f_ctrl[w] = lag_advance(s->f_ctrl[w], s->demand[w], decay_f);
     }
     write_outputs(m, s);

@@ -20,71 +20,39 @@
 #include "egh_law.h"
 
 typedef struct {
-    int started;                 /* states set from the inputs at the first step */
+    DeflectionEstimate est;
     double c[N_WHEELS];          /* applied damping, N s/m */
-    double d_est[N_WHEELS];      /* estimated tire deflection, m */
-    double d_est_static[N_WHEELS];
-    double d_meas_static[N_WHEELS];
-    double demand[N_WHEELS];
+    double demand[N_WHEELS];     /* F_ctrl, N */
 } State;
 
 
 /* Applied vertical force with damping c, at the current inputs; also the damper part. */
 static double applied_fz(const ModelInstance *m, const ArmGeometry *g, int w, double c, double *damper) {
-    double a = m->r[R_arm_angle(w)], a0 = m->r[R_arm_mean_angle];
-    double travel = g->length * (sin(a) - sin(a0));
-    double v_rel = g->length * cos(a) * m->r[R_arm_rate(w)];
     double k = axle_value(m, w, R_k_front, R_k_middle, R_k_rear);
-    *damper = c * v_rel;
-    return static_fz(m, g, w) + k * travel + *damper;
+    *damper = c * arm_travel_rate(m, g, w);
+    return static_fz(m, g, w) + k * arm_travel(m, g, w) + *damper;
 }
 
 static double tire_estimate(const ModelInstance *m, const ArmGeometry *g, int w, double c) {
     double damper;
-    double mu = axle_value(m, w, R_unsprung_mass_front, R_unsprung_mass_middle, R_unsprung_mass_rear);
-    return tire_force_estimate(mu, m->r[R_hub_az(w)], applied_fz(m, g, w, c, &damper), m->r[R_gravity]);
+    return tire_force_estimate(unsprung_mass(m, w), m->r[R_hub_az(w)], applied_fz(m, g, w, c, &damper),
+                               m->r[R_gravity]);
 }
 
-static double static_deflection_estimate(const ModelInstance *m, const ArmGeometry *g, int w) {
-    double mu = axle_value(m, w, R_unsprung_mass_front, R_unsprung_mass_middle, R_unsprung_mass_rear);
-    return (static_fz(m, g, w) + mu * m->r[R_gravity]) / m->r[R_tire_stiffness];
-}
-
-/* The law's feedback for wheel w from the sensor inputs and the deflection estimate. */
-static EghFeedback feedback(const ModelInstance *m, const State *s, const ArmGeometry *g, int w,
-                            double *v_rel) {
-    double a = m->r[R_arm_angle(w)], a0 = m->r[R_arm_mean_angle];
-    EghFeedback f;
-    *v_rel = g->length * cos(a) * m->r[R_arm_rate(w)];
-    f.zs_rate = m->r[R_chassis_vz(w)];
-    f.zu_rate = f.zs_rate + *v_rel;
-    f.zs_minus_zu = -g->length * (sin(a) - sin(a0));
-    if (!s->started) f.zu_minus_zr = 0.0;
-    else if (m->b[B_ideal_feedback]) f.zu_minus_zr = -(m->r[R_deflection(w)] - s->d_meas_static[w]);
-    else f.zu_minus_zr = -(s->d_est[w] - s->d_est_static[w]);
-    f.pitch = m->r[R_pitch];
-    f.roll = m->r[R_roll];
-    return f;
-}
-
-static void write_outputs(ModelInstance *m, const State *s) {
+static void write_outputs(ModelInstance *m, const void *state) {
+    const State *s = state;
     ArmGeometry g = geometry(m);
     for (int w = 0; w < N_WHEELS; w++) {
         double a = m->r[R_arm_angle(w)], damper;
         double fz = applied_fz(m, &g, w, s->c[w], &damper);
         m->r[R_act_force(w)] = arm_actuator_force_from_vertical(&g, a, fz);
-        m->r[R_stroke_z(w)] = g.length * (sin(a) - sin(m->r[R_arm_mean_angle]));
+        m->r[R_stroke_z(w)] = arm_travel(m, &g, w);
         m->r[R_damping(w)] = s->c[w];
         m->r[R_damper_force(w)] = damper;
-        m->r[R_stroke_rate_z(w)] = g.length * cos(a) * m->r[R_arm_rate(w)];
+        m->r[R_stroke_rate_z(w)] = arm_travel_rate(m, &g, w);
         m->r[R_force_demand(w)] = s->demand[w];
-        m->r[R_deflection_est(w)] = s->started ? s->d_est[w] : static_deflection_estimate(m, &g, w);
+        m->r[R_deflection_est(w)] = deflection_output(&s->est, m, &g, w);
     }
-}
-
-fmi2Status model_update(ModelInstance *m) {
-    write_outputs(m, (const State *)m->priv);
-    return fmi2OK;
 }
 
 fmi2Status model_setup(ModelInstance *m) {
@@ -111,23 +79,16 @@ fmi2Status model_step(ModelInstance *m, double h) {
     double tau_t = m->r[R_tire_damping] / m->r[R_tire_stiffness];
     double decay_c = lag_decay(h, m->r[R_damping_time_constant]);
     double decay_t = lag_decay(h, tau_t);
-    if (!s->started) {
-        for (int w = 0; w < N_WHEELS; w++) {
-            s->d_est[w] = tire_estimate(m, &g, w, s->c[w]) / m->r[R_tire_stiffness];
-            s->d_est_static[w] = static_deflection_estimate(m, &g, w);
-            s->d_meas_static[w] = m->r[R_deflection(w)];
-        }
-        s->started = 1;
-    }
+    double f_tire[N_WHEELS];
+    for (int w = 0; w < N_WHEELS; w++) f_tire[w] = tire_estimate(m, &g, w, s->c[w]);  /* damping of the last step */
+    deflection_start(&s->est, m, &g, f_tire);
     for (int w = 0; w < N_WHEELS; w++) {
-        double v_rel;
         EghGains k = gains(m, w);
-        EghFeedback f = feedback(m, s, &g, w, &v_rel);
+        EghFeedback f = egh_feedback(m, &s->est, &g, w);
         double demand = egh_force(&k, &f, lever_x(m, w), lever_y(m, w), levelled(m));
-        double c_des = semiactive_damping(demand, v_rel, m->r[R_c_min], m->r[R_c_max]);
-        double f_tire = tire_estimate(m, &g, w, s->c[w]);  /* with the damping applied over the last step */
+        double c_des = semiactive_damping(demand, arm_travel_rate(m, &g, w), m->r[R_c_min], m->r[R_c_max]);
         s->demand[w] = demand;
-        s->d_est[w] = lag_advance(s->d_est[w], f_tire / m->r[R_tire_stiffness], decay_t);
+        deflection_advance(&s->est, m, w, f_tire[w], decay_t);
         s->c[w] = lag_advance(s->c[w], c_des, decay_c);
     }
     write_outputs(m, s);

@@ -9,10 +9,10 @@ from __future__ import annotations
 import re
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.config.validation import explain
+from orchestrator.config.validation import error_origin, validated
 from orchestrator.errors import InputError
 
 ParameterValue = float | int | bool | str
@@ -119,21 +119,9 @@ def expand_wheels(connection: Connection) -> list[tuple[str, str]]:
     return [(connection.source.replace("*", w), connection.target.replace("*", w)) for w in WHEELS]
 
 
-def _explain(error: dict, loaded: LoadedConfig) -> str:
-    loc = tuple(str(p) for p in error["loc"])
-    origin = loaded.origin(loc)
-    if error["type"] == "value_error":  # a check across keys: blame the main file if it wrote any of them
-        written = [o for p, o in loaded.origins.items() if p[: len(loc)] == loc]
-        origin = str(loaded.path) if str(loaded.path) in written else origin
-    return f"{origin}: {explain(error, RunConfig)}"
-
-
 def parse_run_config(loaded: LoadedConfig) -> RunConfig:
     """Validate the merged data; one clear InputError (exit 2) for the first problem."""
-    try:
-        config = RunConfig.model_validate(loaded.data)
-    except ValidationError as e:
-        raise InputError(_explain(e.errors()[0], loaded)) from None
+    config = validated(RunConfig, loaded.data, lambda error: error_origin(loaded, error))
     for k, connection in enumerate(config.connections):
         try:
             expand_wheels(connection)

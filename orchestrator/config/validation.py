@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import types
 import typing
-from typing import Any
+from typing import Any, Callable, TypeVar
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
-from orchestrator.errors import did_you_mean
+from orchestrator.config.loader import LoadedConfig
+from orchestrator.errors import InputError, did_you_mean
+
+Model = TypeVar("Model", bound=BaseModel)
 
 
 def _model_in(annotation: Any) -> Any:
@@ -67,3 +70,27 @@ def explain(error: dict, model: type[BaseModel], where: str | None = None) -> st
     value = error.get("input")
     shown = "" if kind == "missing" or isinstance(value, (dict, list)) else f" (found {value!r})"
     return f"{where}: {error['msg']}{shown}"
+
+
+def validated(model: type[Model], data: dict[str, Any], origin: str | Callable[[dict], str],
+              where: Callable[[tuple], str] | None = None) -> Model:
+    """`model.model_validate(data)`, or InputError `ORIGIN: KEY.PATH: message` for the first problem.
+    `origin` is the file, or a function of the error naming the file or `--set` that wrote the key;
+    `where(loc)` may name the location better than the dotted path."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        error = e.errors()[0]
+        named = origin(error) if callable(origin) else origin
+        raise InputError(f"{named}: {explain(error, model, where(error['loc']) if where else None)}") from None
+
+
+def error_origin(loaded: LoadedConfig, error: dict) -> str:
+    """The file (or `--set`) to name for an error in a merged config: the one that wrote the key; for a
+    check across keys (a value_error), the main file if it wrote any of them."""
+    loc = tuple(str(p) for p in error["loc"])
+    if error["type"] == "value_error":
+        written = [o for p, o in loaded.origins.items() if p[: len(loc)] == loc]
+        if str(loaded.path) in written:
+            return str(loaded.path)
+    return loaded.origin(loc)

@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from orchestrator.config.loader import read_yaml_mapping
-from orchestrator.config.validation import explain
+from orchestrator.config.validation import validated
 from orchestrator.config.vehicle import is_reference, resolve_reference
 from orchestrator.errors import InputError, did_you_mean
 
@@ -228,11 +228,7 @@ def load_table(folder: Path) -> ModelTable:
     """Read and check `folder/model.yaml`; raise InputError naming the file and variable on any fault."""
     path = folder / "model.yaml"
     raw = read_yaml_mapping(path, "model table")
-    try:
-        spec = ModelSpec.model_validate(raw)
-    except ValidationError as e:
-        first = e.errors()[0]
-        raise InputError(f"{path}: {explain(first, ModelSpec, _describe_location(raw, first['loc']))}") from None
+    spec = validated(ModelSpec, raw, str(path), where=lambda loc: _describe_location(raw, loc))
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
     for source in spec.sources:

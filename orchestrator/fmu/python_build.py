@@ -35,10 +35,10 @@ import zipfile
 from importlib import metadata, util
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict
 
 from orchestrator.config.loader import read_yaml_mapping
-from orchestrator.config.validation import explain
+from orchestrator.config.validation import validated
 from orchestrator.config.vehicle import vehicle_file
 from orchestrator.errors import BuildError, InputError
 from orchestrator.fmu import codegen, model_table
@@ -64,10 +64,7 @@ class PythonModelSpec(BaseModel):
 def _read_spec(folder: Path) -> PythonModelSpec:
     path = folder / "fmu.yaml"
     raw = read_yaml_mapping(path, "Python model file")
-    try:
-        spec = PythonModelSpec.model_validate(raw)
-    except ValidationError as e:
-        raise InputError(f"{path}: {explain(e.errors()[0], PythonModelSpec)}") from None
+    spec = validated(PythonModelSpec, raw, str(path))
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
     if not spec.name.isidentifier():

@@ -21,10 +21,10 @@ import json
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.config.validation import explain
+from orchestrator.config.validation import error_origin, validated
 from orchestrator.errors import InputError, did_you_mean
 
 # Metrics an objective or constraint may name (metrics.json of `cosim run`, plus the slope test).
@@ -161,12 +161,7 @@ def _check_metric_names(config: OptimizeConfig, path: Path) -> None:
 def read_optimize_config(path: str | Path, overrides: list[str] | None = None) -> tuple[OptimizeConfig, LoadedConfig]:
     """Load (includes, `--set`), validate, and make `base` absolute."""
     loaded = load_config(path, overrides)
-    try:
-        config = OptimizeConfig.model_validate(loaded.data)
-    except ValidationError as e:
-        error = e.errors()[0]
-        raise InputError(f"{loaded.origin(tuple(str(p) for p in error['loc']))}: "
-                         f"{explain(error, OptimizeConfig)}") from None
+    config = validated(OptimizeConfig, loaded.data, lambda error: error_origin(loaded, error))
     if config.base is not None:
         base = Path(config.base)
         config.base = str(base if base.is_absolute() else (Path(loaded.origin(("base",))).parent / base).resolve())
