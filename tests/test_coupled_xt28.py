@@ -71,16 +71,18 @@ def test_communication_step_study_converges(fmus):
     Measured (RMS over 0-20 s):
 
         h        seat_ax    seat_ay    seat_az    sum RMS(tire_fz - static)
-        2 ms     0.280756   0.787245   1.05944    44827.2 N
-        1 ms     0.279821   0.783900   1.05458    44781.8 N
-        0.5 ms   0.279403   0.782291   1.05213    44757.0 N
-        2 v 1    0.334 %    0.427 %    0.461 %    0.101 %
-        1 v 0.5  0.150 %    0.206 %    0.233 %    0.055 %     (ratio about 2: first order in h)
+        2 ms     0.281513   0.775697   1.07036    47148.2 N
+        1 ms     0.280606   0.773204   1.06528    47085.1 N
+        0.5 ms   0.280195   0.771952   1.06270    47055.2 N
+        2 v 1    0.323 %    0.322 %    0.477 %    0.134 %
+        1 v 0.5  0.147 %    0.162 %    0.243 %    0.064 %     (ratio about 2: first order in h)
     """
     metrics = {h: ride_metrics(run(RUNS / "passive_iso_f.yaml", [f"experiment.step={h}",
                                                                  f"experiment.stop={STUDY_STOP}"]))
                for h in STUDY_STEPS}
     coarse, middle, fine = (metrics[h] for h in STUDY_STEPS)
+    for h in STUDY_STEPS:
+        print(f"h = {1e3 * h:g} ms: " + ", ".join(f"{name} {value:.6g}" for name, value in metrics[h].items()))
     for name in fine:
         d_coarse = abs(coarse[name] / middle[name] - 1.0)
         d_fine = abs(middle[name] / fine[name] - 1.0)

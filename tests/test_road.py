@@ -503,7 +503,7 @@ def simulate_road_fmu(start_values):
         + [(f"cam_half_base_{w}", float) for w in WHEELS],
     )
     outputs = [f"{name}_{w}" for w in WHEELS for name in
-               ["hub_x", "road_z", "road_dzdx", "cam_front_z", "cam_rear_z"]]
+               ["hub_x", "road_z", "road_dzdx"] + [f"cam_z_{k}" for k in range(5)]]
     return fmpy.simulate_fmu(str(ROAD_FMU), start_values=start_values, input=signal, output=outputs,
                              stop_time=5.0, output_interval=0.01)
 
@@ -511,7 +511,7 @@ def simulate_road_fmu(start_values):
 @pytest.mark.parametrize("mode", ["iso8608", "track"])
 def test_fmu_outputs_equal_ctypes_profile(lib, mode):
     """DESIGN.md §4 "Road" through fmpy: for hub_x = 1.67 t + const over 5 s every per-wheel output
-    (height, slope, the cams 0.1 m ahead and behind with no envelope) equals the ctypes profile at the
+    (height, slope, the five cams over +-0.1 m with no envelope) equals the ctypes profile at the
     recorded hub_x."""
     result = simulate_road_fmu({"mode": mode})
     prof = Profile(lib)
@@ -523,9 +523,9 @@ def test_fmu_outputs_equal_ctypes_profile(lib, mode):
         assert np.all(np.abs(x - (SPEED * t + HUB_X0[w])) <= SPEED * 0.01 + 1e-9)  # input held per step
         assert np.allclose(result[f"road_z_{w}"], prof.height(side, x), rtol=0, atol=1e-12)
         assert np.allclose(result[f"road_dzdx_{w}"], prof.slope(side, x), rtol=0, atol=1e-9)
-        for end, offset in (("front", CAM_HALF_BASE), ("rear", -CAM_HALF_BASE)):
-            expected = prof.height(side, x + offset)
-            assert np.allclose(result[f"cam_{end}_z_{w}"], expected, rtol=0, atol=1e-12)
+        for k in range(5):
+            expected = prof.height(side, x + (k / 2 - 1) * CAM_HALF_BASE)
+            assert np.allclose(result[f"cam_z_{k}_{w}"], expected, rtol=0, atol=1e-12)
     if mode == "track":  # the front wheels cross the obstacles at 5.0 (left) and 10.0 (right)
         assert result["road_z_fl"].max() == pytest.approx(0.10, abs=0.01)
         assert result["road_z_fr"].max() == pytest.approx(0.15, abs=0.01)
@@ -589,7 +589,7 @@ def test_disc_envelope_equals_the_brute_force_closed_form(tmp_path, mode):
         worst = 0.0
         for X in rng.uniform(-6.0, 86.0, 3000):
             slave.setReal([vr["hub_x_fl"], vr["cam_half_base_fl"]], [float(X), 0.0])
-            z = slave.getReal([vr["cam_front_z_fl"]])[0]
+            z = slave.getReal([vr["cam_z_2_fl"]])[0]
             worst = max(worst, abs(z - brute_force_envelope(grid, heights, X, radius)))
         assert worst < 1e-12
     finally:

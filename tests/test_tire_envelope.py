@@ -122,7 +122,7 @@ def test_the_effective_height_over_a_step_is_a_smooth_s_ahead_of_it(fmus, tmp_pa
     """At the nominal load, the tire's effective height over a step of 5 or 10 cm (the quasi-static
     rig, the hub sampled every mm): it rises continuously and monotonically (an S, the 'basic
     function' of the enveloping literature, Zegelaar 1998 and Schmeitz 2004), half-way about half a
-    contact length a ahead of the step (within 0.5 a .. 1.2 a), starting earlier for the taller step
+    contact length a ahead of the step (within 0.5 a .. 1.3 a), starting earlier for the taller step
     (where the undeformed contour meets the corner), and is complete within a after the step. The
     point tire's is the step itself (ramped over one 2.5 mm road cell)."""
     xs = np.linspace(4.0, 6.0, 2001)
@@ -134,7 +134,7 @@ def test_the_effective_height_over_a_step_is_a_smooth_s_ahead_of_it(fmus, tmp_pa
           f"99 % {-ahead[0.99]:.2f} a after (a = {1e3 * HALF_CONTACT:.0f} mm)")
     assert np.all(np.diff(w) >= -1e-12)
     assert np.abs(np.diff(w)).max() < 0.01 * height  # continuous: no jump at 1 mm spacing
-    assert 0.5 < ahead[0.5] < 1.2
+    assert 0.5 < ahead[0.5] < 1.3
     assert ahead[0.01] > 1.0
     assert -1.0 < ahead[0.99] < 0.0
     rise = xs[np.argmax(point >= 0.99 * height)] - xs[np.argmax(point >= 0.01 * height)]

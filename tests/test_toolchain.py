@@ -250,11 +250,11 @@ def test_outputs_cannot_be_set(fmus, tmp_path):
 def test_on_demand_outputs_follow_every_step_and_input_change(fmus, tmp_path):
     """The road's cam outputs are computed only when read (model.yaml `on_demand: true`). Read at
     every step, after an input change without a step, or only at the end, they equal what an eager
-    computation gives: with no envelope and no cam distance the front cam is road_z itself, and two
+    computation gives: with no envelope and no row length the middle cam is road_z itself, and two
     instances read differently agree bit for bit."""
     every, vr, _ = _slave(fmus["road"], tmp_path / "every")
     last, _, _ = _slave(fmus["road"], tmp_path / "last")
-    cams = [vr[f"cam_{end}_{what}_fl"] for end in ("front", "rear") for what in ("z", "dzdx")]
+    cams = [vr[f"cam_{what}_{k}_fl"] for k in range(5) for what in ("z", "dzdx")]
     try:
         for slave in (every, last):
             slave.setupExperiment(startTime=0.0)
@@ -264,11 +264,11 @@ def test_on_demand_outputs_follow_every_step_and_input_change(fmus, tmp_path):
             x = 0.37 * step
             for slave in (every, last):
                 slave.setReal([vr["hub_x_fl"], vr["cam_half_base_fl"]], [x, 0.0])
-            front, road_z = every.getReal([vr["cam_front_z_fl"], vr["road_z_fl"]])
+            front, road_z = every.getReal([vr["cam_z_2_fl"], vr["road_z_fl"]])
             assert front == road_z  # read after an input change, before the step
             for slave in (every, last):
                 slave.doStep(currentCommunicationPoint=step * 1e-3, communicationStepSize=1e-3)
-            front, road_z = every.getReal([vr["cam_front_z_fl"], vr["road_z_fl"]])
+            front, road_z = every.getReal([vr["cam_z_2_fl"], vr["road_z_fl"]])
             assert front == road_z
             for slave in (every, last):
                 slave.setReal([vr["cam_half_base_fl"]], [0.2])

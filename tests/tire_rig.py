@@ -18,6 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 R0 = 0.72486  # m, thesis Appendix B
+CAMS = 5      # the enveloping tire's row of cams
 
 
 class _Slave:
@@ -84,10 +85,8 @@ def press(fmus: dict[str, Path], tire: str, profile: Path, xs: np.ndarray, load:
         for x in xs:
             road.set(hub_x_fl=x, cam_half_base_fl=half_base)
             if envelope:
-                zf, df, zr, dr, base, cam_radius = road.get("cam_front_z_fl", "cam_front_dzdx_fl", "cam_rear_z_fl",
-                                                            "cam_rear_dzdx_fl", "cam_base_fl", "cam_radius")
-                wheel.set(cam_front_z_fl=zf, cam_front_dzdx_fl=df, cam_rear_z_fl=zr, cam_rear_dzdx_fl=dr,
-                          cam_base_fl=base, road_cam_radius=cam_radius)
+                names = [f"cam_{what}_{k}_fl" for k in range(CAMS) for what in ("z", "dzdx")] + ["cam_base_fl"]
+                wheel.set(**dict(zip(names, road.get(*names))), road_cam_radius=road.get("cam_radius")[0])
             else:
                 road_z, slope = road.get("road_z_fl", "road_dzdx_fl")
                 wheel.set(road_z_fl=road_z, road_dzdx_fl=slope)

@@ -4,7 +4,7 @@
  * same profile; the delay between axles follows from their hub_x.  Each track is flat across its
  * width; the lateral tilt turns the whole ground as a plane about the left track's line.  With
  * envelope_radius > 0 the cam outputs give the profile as a disc of that radius sees it
- * (envelope.c), at the points an enveloping tire asks for.  The road has no state, so model_step
+ * (envelope.c), at five points over the row an enveloping tire asks for.  The road has no state, so model_step
  * only refreshes the outputs from the held inputs.
  *
  * The profile is kept across fmi2Reset while every parameter that shapes it (and the size and
@@ -252,20 +252,26 @@ static void enveloped(const RoadData *data, int side, double x, double *z, doubl
     }
 }
 
-/* The cam outputs at m->time (on demand: only an enveloping tire reads them). */
+/* The cam outputs at m->time (on demand: only an enveloping tire reads them): CAMS cams spread evenly
+ * over hub_x +- cam_half_base. */
+#define CAMS 5
 fmi2Status model_on_demand(ModelInstance *m)
 {
+    static const int CAM_Z[CAMS] = {R_cam_z_0_fl, R_cam_z_1_fl, R_cam_z_2_fl, R_cam_z_3_fl, R_cam_z_4_fl};
+    static const int CAM_DZDX[CAMS] = {R_cam_dzdx_0_fl, R_cam_dzdx_1_fl, R_cam_dzdx_2_fl, R_cam_dzdx_3_fl,
+                                       R_cam_dzdx_4_fl};
     const RoadData *data = m->priv;
     if (!data || !data->profile) return model_error(m, "road: outputs asked before a successful set-up");
     for (int w = 0; w < N_WHEELS; w++) {
         int side = WHEEL_SIDE[w];
         double x = m->r[R_hub_x(w)], half_base = m->r[R_cam_half_base(w)];
         double lift = tilt_plane(m, m->time, m->r[R_hub_y(w)]).z;
-        enveloped(data, side, x + half_base, &m->r[R_cam_front_z(w)], &m->r[R_cam_front_dzdx(w)]);
-        enveloped(data, side, x - half_base, &m->r[R_cam_rear_z(w)], &m->r[R_cam_rear_dzdx(w)]);
+        for (int k = 0; k < CAMS; k++) {
+            double offset = (2.0 * k / (CAMS - 1) - 1.0) * half_base;
+            enveloped(data, side, x + offset, &m->r[CAM_Z[k] + w], &m->r[CAM_DZDX[k] + w]);
+            m->r[CAM_Z[k] + w] += lift;
+        }
         m->r[R_cam_base(w)] = 2.0 * half_base;
-        m->r[R_cam_front_z(w)] += lift;
-        m->r[R_cam_rear_z(w)] += lift;
     }
     return fmi2OK;
 }

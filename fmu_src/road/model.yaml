@@ -3,7 +3,8 @@
 # grid over [x_start, x_start + length]; a step is one linear interpolation per wheel.  Outside the
 # grid the road is flat (height 0, slope 0).  Each track is flat across its width; the tilt turns
 # the ground as a plane.  With envelope_radius > 0 the cam outputs give the profile as a disc of
-# that radius sees it (the cams of an enveloping tire).  The road has no state.
+# that radius sees it, at five points spread over a row around each hub (the cams of an enveloping
+# tire, which says how long the row is).  The road has no state.
 name: road
 description: Road height under each wheel (ISO 8608 random, obstacle test track, or CSV profile)
 model_exchange: false
@@ -121,7 +122,7 @@ variables:
     causality: input
     unit: m
     start: 0.0
-    description: "Half the distance between an enveloping tire's front and rear cam (from the tire; 0 = one cam under the hub)"
+    description: "Half the length of an enveloping tire's row of cams (from the tire; 0 = every cam under the hub)"
   # ---- outputs -----------------------------------------------------------------------------------
   - name: road_z
     per_wheel: true
@@ -156,32 +157,74 @@ variables:
     on_demand: true
     unit: m
     depends: [cam_half_base]
-    description: "Distance between the front and the rear cam these cam outputs were computed for (2 cam_half_base)"
-  - name: cam_front_z
+    description: "Length of the row of cams these cam outputs were computed for (2 cam_half_base)"
+  - name: cam_z_0
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Height of the lowest point of a disc of envelope_radius resting on the track, its centre above hub_x + cam_half_base (the front cam)"
-  - name: cam_front_dzdx
+    description: "Cam 0 of 5, centred above hub_x + (0/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+  - name: cam_dzdx_0
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_front_z along x"
-  - name: cam_rear_z
+    description: "Derivative of cam_z_0 along x"
+  - name: cam_z_1
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Height of the lowest point of a disc of envelope_radius resting on the track, its centre above hub_x - cam_half_base (the rear cam)"
-  - name: cam_rear_dzdx
+    description: "Cam 1 of 5, centred above hub_x + (2/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+  - name: cam_dzdx_1
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_rear_z along x"
+    description: "Derivative of cam_z_1 along x"
+  - name: cam_z_2
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: m
+    depends: [hub_x, hub_y, cam_half_base]
+    description: "Cam 2 of 5, centred above hub_x + (4/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+  - name: cam_dzdx_2
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: "1"
+    depends: [hub_x, cam_half_base]
+    description: "Derivative of cam_z_2 along x"
+  - name: cam_z_3
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: m
+    depends: [hub_x, hub_y, cam_half_base]
+    description: "Cam 3 of 5, centred above hub_x + (6/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+  - name: cam_dzdx_3
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: "1"
+    depends: [hub_x, cam_half_base]
+    description: "Derivative of cam_z_3 along x"
+  - name: cam_z_4
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: m
+    depends: [hub_x, hub_y, cam_half_base]
+    description: "Cam 4 of 5, centred above hub_x + (8/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+  - name: cam_dzdx_4
+    per_wheel: true
+    causality: output
+    on_demand: true
+    unit: "1"
+    depends: [hub_x, cam_half_base]
+    description: "Derivative of cam_z_4 along x"

@@ -1,15 +1,16 @@
 /* Enveloping tire (docs/tires.md): the tandem cam model of Schmeitz (2004) with circular cams of the
- * unloaded radius, feeding the contact law of tire_contact.h.
+ * unloaded radius, its two cams widened to a row of five, feeding the contact law of tire_contact.h.
  *
- * Per wheel the road gives the heights Z_f, Z_r of two cams (the lowest points of discs of the
- * unloaded radius resting on the road) a distance l = cam_base apart, centred on the hub, and their
- * slopes.  The effective road plane under the hub has the height w = (Z_f + Z_r) / 2 and the slope
- * s_x = (Z_f - Z_r) / l.  The distance between the cams is tandem_ratio times the contact length
- * 2a, a = r0 (q1 sqrt(rho / r0) + q2 rho / r0) at the last step's compression rho, so a stiffer tire
- * envelopes less and a rigid one (rho -> 0) rolls like a rigid wheel on the road.
- * States: the lateral deflection and the contact half-length of each wheel.
+ * Per wheel the road gives the heights and slopes of five cams (the lowest points of discs of the
+ * unloaded radius resting on the road), evenly spaced over cam_base = tandem_ratio x 2a and centred
+ * on the hub; a is the contact half-length at the nominal load, fixed, so the cams filter the road
+ * alone.  The effective road plane under the hub has the cams' mean height and their least-squares
+ * slope, both weighted by a parabolic contact pressure.  With circular cams the row reproduces the
+ * smooth S-shaped rise over a step that two cams give only with fitted superelliptic ones.
+ * State: the lateral deflection of each wheel.
  */
 #include <math.h>
+#include <stdlib.h>
 
 #include "model.h"
 #include "tire_contact.h"
@@ -23,17 +24,44 @@ static TireData tire_data(const ModelInstance *m) {
     return t;
 }
 
-/* The effective plane of the two cams under wheel w, and the hub's motion. */
-static ContactState wheel_state(const ModelInstance *m, int w, HeadingMemo *memo) {
-    double zf = m->r[R_cam_front_z(w)], zr = m->r[R_cam_rear_z(w)];
-    double df = m->r[R_cam_front_dzdx(w)], dr = m->r[R_cam_rear_dzdx(w)], base = m->r[R_cam_base(w)];
+#define CAMS 5
+
+/* Weight of cam k: the parabolic contact pressure 1 - (u / a)^2 at its place u along the row, which
+ * spans tandem_ratio x the contact length (u / a = tandem_ratio (2k / (CAMS - 1) - 1)). */
+static void cam_weights(const ModelInstance *m, double weight[CAMS]) {
+    double sum = 0.0;
+    for (int k = 0; k < CAMS; k++) {
+        double u = m->r[R_tandem_ratio] * (2.0 * k / (CAMS - 1) - 1.0);
+        weight[k] = u * u < 1.0 ? 1.0 - u * u : 0.0;
+        sum += weight[k];
+    }
+    for (int k = 0; k < CAMS; k++) weight[k] /= sum;
+}
+
+/* The effective plane of the row of cams under wheel w, and the hub's motion: height and slope are
+ * the weighted mean and the weighted least-squares slope of the cam heights (their x-derivatives
+ * from the cams' slopes). */
+static ContactState wheel_state(const ModelInstance *m, int w, const double weight[CAMS], HeadingMemo *memo) {
+    static const int CAM_Z[CAMS] = {R_cam_z_0_fl, R_cam_z_1_fl, R_cam_z_2_fl, R_cam_z_3_fl, R_cam_z_4_fl};
+    static const int CAM_DZDX[CAMS] = {R_cam_dzdx_0_fl, R_cam_dzdx_1_fl, R_cam_dzdx_2_fl, R_cam_dzdx_3_fl,
+                                       R_cam_dzdx_4_fl};
+    double base = m->r[R_cam_base(w)], height = 0.0, slope = 0.0, moment = 0.0, moment_slope = 0.0,
+           spread = 0.0;
+    for (int k = 0; k < CAMS; k++) {
+        double u = (2.0 * k / (CAMS - 1) - 1.0) * 0.5 * base;
+        height += weight[k] * m->r[CAM_Z[k] + w];
+        slope += weight[k] * m->r[CAM_DZDX[k] + w];
+        moment += weight[k] * u * m->r[CAM_Z[k] + w];
+        moment_slope += weight[k] * u * m->r[CAM_DZDX[k] + w];
+        spread += weight[k] * u * u;
+    }
     ContactState s = {m->r[R_hub_z(w)], {m->r[R_hub_vx(w)], m->r[R_hub_vy(w)], m->r[R_hub_vz(w)]},
                       1.0, 0.0, m->r[R_wheel_roll_rate(w)],
-                      0.5 * (zf + zr), 0.5 * (df + dr), m->r[R_road_vz(w)],
-                      0.5 * (df + dr), 0.0, m->r[R_road_dzdy(w)]};
-    if (base > 1e-9) {
-        s.s_x = (zf - zr) / base;
-        s.s_x_dx = (df - dr) / base;
+                      height, slope, m->r[R_road_vz(w)],
+                      slope, 0.0, m->r[R_road_dzdy(w)]};
+    if (base > 1e-9) {   /* a row (else every cam is under the hub: the slope is the cams') */
+        s.s_x = moment / spread;
+        s.s_x_dx = moment_slope / spread;
     }
     contact_heading(memo, m->r[R_wheel_heading(w)], &s);
     return s;
@@ -61,9 +89,24 @@ static void write_wheel(ModelInstance *m, int w, const ContactState *s, const Co
     m->b[B_contact(w)] = f->contact;
 }
 
+/* The start time (s), for the check below: m->priv holds it from the set-up on. */
+typedef struct {
+    double start_time;
+} EnvelopeData;
+
+/* Is the road's radius known?  Not when the input is not connected (the tire alone: the start value
+ * -1), and not in the first step of an importer that starts every connection at 0 before exchanging
+ * (fmpy's SSP master); an initialization that exchanges outputs (ours) has it before the first step. */
+static int road_radius_known(const ModelInstance *m) {
+    const EnvelopeData *data = m->priv;
+    double road = m->r[R_road_cam_radius];
+    if (road < 0.0) return 0;
+    return m->mode == MODE_INITIALIZATION || !data || m->time > data->start_time || road > 0.0;
+}
+
 static fmi2Status check_road_radius(ModelInstance *m) {
     double road = m->r[R_road_cam_radius], own = m->r[R_unloaded_radius];
-    if (road < 0.0) return fmi2OK; /* not connected (the tire alone), or not received yet */
+    if (!road_radius_known(m)) return fmi2OK;
     if (fabs(road - own) > RADIUS_TOLERANCE * own)
         return model_error(m, "tire_envelope: the road envelopes with a disc of radius %g m (road parameter "
                               "envelope_radius), but this tire's unloaded_radius is %g m: bind "
@@ -74,9 +117,11 @@ static fmi2Status check_road_radius(ModelInstance *m) {
 fmi2Status model_update(ModelInstance *m) {
     TireData t = tire_data(m);
     HeadingMemo memo = CONTACT_HEADING_ZERO;
+    double weight[CAMS];
+    cam_weights(m, weight);
     if (check_road_radius(m) != fmi2OK) return fmi2Error;
     for (int w = 0; w < N_WHEELS; w++) {
-        ContactState s = wheel_state(m, w, &memo);
+        ContactState s = wheel_state(m, w, weight, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
         ContactForces f = contact_forces_at(&t, &k, m->r[R_lateral_deflection(w)]);
         write_wheel(m, w, &s, &f);
@@ -86,6 +131,10 @@ fmi2Status model_update(ModelInstance *m) {
 
 fmi2Status model_setup(ModelInstance *m) {
     double a = nominal_contact_half_length(m);
+    EnvelopeData *data = m->priv ? m->priv : calloc(1, sizeof *data);
+    if (!data) return model_error(m, "tire_envelope: out of memory");
+    data->start_time = m->time;
+    m->priv = data;
     for (int w = 0; w < N_WHEELS; w++) {
         m->r[R_lateral_deflection(w)] = 0.0;
         m->r[R_contact_half_length(w)] = a;
@@ -97,9 +146,11 @@ fmi2Status model_setup(ModelInstance *m) {
 fmi2Status model_step(ModelInstance *m, double h) {
     TireData t = tire_data(m);
     HeadingMemo memo = CONTACT_HEADING_ZERO;
+    double weight[CAMS];
+    cam_weights(m, weight);
     if (check_road_radius(m) != fmi2OK) return fmi2Error;
     for (int w = 0; w < N_WHEELS; w++) {
-        ContactState s = wheel_state(m, w, &memo);
+        ContactState s = wheel_state(m, w, weight, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
         double y = contact_lateral_after(&k, m->r[R_lateral_deflection(w)], h);
         ContactForces f = contact_forces_at(&t, &k, y);
@@ -109,4 +160,7 @@ fmi2Status model_step(ModelInstance *m, double h) {
     return fmi2OK;
 }
 
-void model_cleanup(ModelInstance *m) { (void)m; }
+void model_cleanup(ModelInstance *m) {
+    free(m->priv);
+    m->priv = NULL;
+}

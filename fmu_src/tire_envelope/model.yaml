@@ -1,10 +1,12 @@
 name: tire_envelope
 description: >-
   Enveloping tire for each of the six wheels (the role FTire has in Baez 2014): the tandem cam model
-  of Schmeitz (2004) with circular cams of the unloaded radius, their distance 0.8 x the contact
-  length at the nominal load. The cams' heights come from the road (the profile as a disc of
-  the tire's radius sees it); their mean and slope give the effective road plane, on which the
-  contact law of tire_point acts (docs/tires.md). In the rigid limit it rolls like a rigid wheel.
+  of Schmeitz (2004) with circular cams of the unloaded radius, its two cams widened to a row of
+  cams along the contact patch: five cams over 0.8 x the contact length at the nominal load,
+  weighted by a parabolic contact pressure. The cams' heights come from the road (the profile as a
+  disc of the tire's radius sees it); their weighted mean and slope give the effective road plane,
+  on which the contact law of tire_point acts (docs/tires.md). In the rigid limit it rolls like a
+  rigid wheel.
 sources: [model.c]
 variables:
   - {name: stiffness, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.stiffness", min: 1.0,
@@ -28,7 +30,7 @@ variables:
   - {name: rolling_speed, type: Real, causality: parameter, unit: m/s, start: "xt28:tire.rolling_speed", min: 1.0e-6,
      description: "Speed below which the rolling resistance fades (it is zero at rest)"}
   - {name: tandem_ratio, type: Real, causality: parameter, unit: "1", start: "xt28:tire.tandem_ratio", min: 0.0, max: 2.0,
-     description: "Distance between the front and rear cam over the contact length 2a"}
+     description: "Length of the row of cams over the contact length 2a"}
   - {name: nominal_load, type: Real, causality: parameter, unit: N, start: "xt28:tire.nominal_load", min: 1.0,
      description: "Load at which the contact length that sets the distance between the cams is taken"}
   - {name: contact_length_sqrt, type: Real, causality: parameter, unit: "1", start: "xt28:tire.contact_length_sqrt", min: 0.0,
@@ -47,51 +49,63 @@ variables:
      description: "Heading of the wheel plane from global X about Z"}
   - {name: wheel_roll_rate, per_wheel: true, type: Real, causality: input, unit: rad/s, start: 0.0,
      description: "Angular velocity of the wheel carrier about the heading axis (moves the contact point sideways)"}
-  - {name: cam_front_z, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of the front cam (the lowest point of a disc of the unloaded radius on the road) at hub_x + cam_half_base"}
-  - {name: cam_front_dzdx, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of the front cam's height along x"}
-  - {name: cam_rear_z, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of the rear cam at hub_x - cam_half_base"}
-  - {name: cam_rear_dzdx, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of the rear cam's height along x"}
+  - {name: cam_z_0, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
+     description: "Height of cam 0 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (0/4 - 1) cam_half_base"}
+  - {name: cam_dzdx_0, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
+     description: "Slope of cam 0's height along x"}
+  - {name: cam_z_1, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
+     description: "Height of cam 1 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (2/4 - 1) cam_half_base"}
+  - {name: cam_dzdx_1, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
+     description: "Slope of cam 1's height along x"}
+  - {name: cam_z_2, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
+     description: "Height of cam 2 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (4/4 - 1) cam_half_base"}
+  - {name: cam_dzdx_2, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
+     description: "Slope of cam 2's height along x"}
+  - {name: cam_z_3, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
+     description: "Height of cam 3 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (6/4 - 1) cam_half_base"}
+  - {name: cam_dzdx_3, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
+     description: "Slope of cam 3's height along x"}
+  - {name: cam_z_4, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
+     description: "Height of cam 4 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (8/4 - 1) cam_half_base"}
+  - {name: cam_dzdx_4, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
+     description: "Slope of cam 4's height along x"}
   - {name: cam_base, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Distance between the cams the road computed these heights for (its cam_base output)"}
+     description: "Length of the row of cams the road computed these heights for (its cam_base output)"}
   - {name: road_cam_radius, type: Real, causality: input, unit: m, start: -1.0,
      description: "Radius of the disc the road envelopes with (its cam_radius output): must be this tire's unloaded_radius"}
   - {name: road_dzdy, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
      description: "Cross slope of the ground under the hub"}
   - {name: road_vz, per_wheel: true, type: Real, causality: input, unit: m/s, start: 0.0,
      description: "Rate in time of the ground height under a fixed point (a tilting test rig; 0 on a fixed road)"}
-  - {name: tire_fx, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_fx, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Force of the ground on the hub, global X"}
-  - {name: tire_fy, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_fy, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Force of the ground on the hub, global Y"}
-  - {name: tire_fz, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_fz, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Force of the ground on the hub, global Z (never negative on level ground)"}
-  - {name: tire_mx, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_mx, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Moment of the ground's forces about the hub (they act at the contact point), global X"}
-  - {name: tire_my, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_my, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Moment of the ground's forces about the hub, global Y"}
-  - {name: tire_mz, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: tire_mz, per_wheel: true, type: Real, causality: output, unit: N.m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Moment of the ground's forces about the hub, global Z"}
-  - {name: normal_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: normal_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Wheel load: the force along the ground normal (>= 0)"}
-  - {name: lateral_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: lateral_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Lateral force in the ground plane, positive to the wheel's left"}
-  - {name: longitudinal_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: longitudinal_force, per_wheel: true, type: Real, causality: output, unit: N, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Rolling resistance in the ground plane, positive forward"}
-  - {name: deflection, per_wheel: true, type: Real, causality: output, unit: m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: deflection, per_wheel: true, type: Real, causality: output, unit: m, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "Compression of the tire along the ground normal; negative when airborne"}
   - {name: lateral_deflection, per_wheel: true, type: Real, causality: output, unit: m,
      description: "Lateral deflection y of the contact point against the wheel (a state)"}
-  - {name: contact, per_wheel: true, type: Boolean, causality: output, variability: discrete, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_front_z, cam_front_dzdx, cam_rear_z, cam_rear_dzdx, cam_base, road_dzdy, road_vz],
+  - {name: contact, per_wheel: true, type: Boolean, causality: output, variability: discrete, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base, road_dzdy, road_vz],
      description: "True while the tire pushes on the ground"}
   - {name: contact_half_length, per_wheel: true, type: Real, causality: output, unit: m,
      description: "Half the contact length at the nominal load, a = r0 (q1 sqrt(rho / r0) + q2 rho / r0), rho = nominal_load / stiffness"}
   - {name: cam_half_base, per_wheel: true, type: Real, causality: output, unit: m,
-     description: "Half the distance between the cams asked of the road: tandem_ratio x contact_half_length"}
-  - {name: effective_height, per_wheel: true, type: Real, causality: output, unit: m, depends: [cam_front_z, cam_rear_z],
-     description: "Effective road height under the hub: the mean of the cam heights"}
-  - {name: effective_slope, per_wheel: true, type: Real, causality: output, unit: "1", depends: [cam_front_z, cam_rear_z, cam_front_dzdx, cam_rear_dzdx, cam_base],
-     description: "Effective road slope: (front - rear cam height) / distance between the cams"}
+     description: "Half the length of the row of cams asked of the road: tandem_ratio x contact_half_length"}
+  - {name: effective_height, per_wheel: true, type: Real, causality: output, unit: m, depends: [cam_z_0, cam_z_1, cam_z_2, cam_z_3, cam_z_4],
+     description: "Effective road height under the hub: the weighted mean of the cam heights"}
+  - {name: effective_slope, per_wheel: true, type: Real, causality: output, unit: "1", depends: [cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base],
+     description: "Effective road slope: the weighted least-squares slope of the cam heights along the row"}
