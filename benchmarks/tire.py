@@ -2,7 +2,7 @@
 track, 1 ms step, body RK4 (and the midpoint rule the optimizer uses), compiled master.
 
 The two systems differ only in the tire file they include (configs/tires/envelope.yaml or point.yaml):
-tire_envelope reads two cams per wheel from the road and tells it where they are; tire_point reads
+tire_envelope reads five cams per wheel from the road and tells it where they are; tire_point reads
 the road under the hub. Runs alternate between the two (this machine's speed drifts), each system
 loaded once and reset between runs; the best run of each counts. Prints microseconds per step, the
 share of each FMU, and the ratio envelope / point.

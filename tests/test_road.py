@@ -595,3 +595,60 @@ def test_disc_envelope_equals_the_brute_force_closed_form(tmp_path, mode):
     finally:
         slave.terminate()
         slave.freeInstance()
+
+
+def test_cams_are_strip_means_of_the_disc_envelope(tmp_path):
+    """With a row of cams (cam_half_base 0.1658 m, the enveloping tire's at its nominal load) each cam
+    is the strip of the row around it, as wide as the cams' spacing: its height the mean of the disc
+    envelope over the strip, its slope the envelope's change across the strip over the width. Against
+    the brute-force closed form, sampled every 0.25 mm and integrated by the trapezoid rule, over a
+    profile with a 0.1 m half-round log and a 0.1 m step (grid 5 cm, the integral's table 2 mm) at
+    400 random hub positions: heights within 1e-6 m, slopes within 1e-9."""
+    fmpy = pytest.importorskip("fmpy")
+    from fmpy.fmi2 import FMU2Slave
+
+    radius, dx, half_base, cams = 0.72486, 0.05, 0.1658, 5
+    x = np.linspace(0.0, 8.0, 1601)
+    log = np.sqrt(np.clip(0.1 ** 2 - (x - 2.0) ** 2, 0.0, None))
+    profile = np.column_stack([x, log + np.where(x >= 5.0, 0.1, 0.0)])
+    csv = tmp_path / "log_and_step.csv"
+    np.savetxt(csv, profile, delimiter=",", header="x,z", comments="", fmt="%.9g")
+    description = fmpy.read_model_description(str(ROAD_FMU))
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=fmpy.extract(str(ROAD_FMU)),
+                      modelIdentifier="road", instanceName="road")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.setString([vr["mode"], vr["profile_file"]], ["csv", str(csv)])
+        slave.setReal([vr["x_start"], vr["length"], vr["dx"], vr["envelope_radius"]], [0.0, 8.0, dx, radius])
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        grid = dx * np.arange(int(round(8.0 / dx)) + 1)
+        heights = []
+        for g in grid:
+            slave.setReal([vr["hub_x_fl"]], [float(g)])
+            heights.append(slave.getReal([vr["road_z_fl"]])[0])
+        heights = np.array(heights)
+        fine = np.arange(0.5, 7.5, 0.00025)
+        envelope = np.array([brute_force_envelope(grid, heights, X, radius) for X in fine])
+        spacing = 2 * half_base / (cams - 1)
+        rng = np.random.default_rng(11)
+        worst_z = worst_slope = 0.0
+        for X in rng.uniform(1.0, 7.0, 400):
+            slave.setReal([vr["hub_x_fl"], vr["cam_half_base_fl"]], [float(X), half_base])
+            out = slave.getReal([vr[f"cam_{what}_{k}_fl"] for k in range(cams) for what in ("z", "dzdx")])
+            for k in range(cams):
+                lo, hi = X + (k - cams / 2) * spacing, X + (k + 1 - cams / 2) * spacing
+                inside = (fine > lo) & (fine < hi)
+                xs = np.concatenate([[lo], fine[inside], [hi]])
+                zs = np.concatenate([[brute_force_envelope(grid, heights, lo, radius)], envelope[inside],
+                                     [brute_force_envelope(grid, heights, hi, radius)]])
+                worst_z = max(worst_z, abs(out[2 * k] - np.trapezoid(zs, xs) / spacing))
+                worst_slope = max(worst_slope, abs(out[2 * k + 1] - (zs[-1] - zs[0]) / spacing))
+        print(f"strip means: heights within {worst_z:.2e} m, slopes within {worst_slope:.2e}")
+        assert worst_z < 1e-6
+        assert worst_slope < 1e-9
+    finally:
+        slave.terminate()
+        slave.freeInstance()

@@ -1,7 +1,7 @@
 # The enveloping tire (fmus/tire_envelope.fmu): the tandem cam model of Schmeitz (2004) with a row of
-# five cams along the contact patch. The road gives the heights of the cams (discs of the tire's
-# unloaded radius resting on the road) around each hub; the tire tells the road how long the row is
-# (0.8 x its contact length). For the test track and any road with obstacles (docs/tires.md).
+# five cams, strips that tile the contact patch. The road gives each cam's height (the lowest point
+# of a disc of the tire's unloaded radius resting on the road, averaged over the strip) around each
+# hub; the tire tells the road where the row is (its centres over 0.8 x the contact length). For the test track and any road with obstacles (docs/tires.md).
 # Include it after xt28.yaml.
 components:
   tire: {fmu: ../../fmus/tire_envelope.fmu}

@@ -12,6 +12,10 @@ struct RoadEnvelope {
     size_t n;                     /* grid points */
     size_t *contact[ROAD_SIDES];  /* per grid point: the vertex or segment (its left vertex) the
                                      disc centred above it touches */
+    double fine_dx;               /* spacing of the integral's nodes (dx / a whole number), m */
+    size_t fine_n;                /* its nodes, from x0 to the grid's last point */
+    double *fine_z[ROAD_SIDES];   /* Z at each node, m */
+    double *integral[ROAD_SIDES]; /* the integral of Z from x0 to each node, m^2 */
 };
 
 /* One candidate contact's height of the disc's lowest point and its slope dZ/dx. */
@@ -89,6 +93,31 @@ static Contact touch_all(const RoadEnvelope *e, const double *z, double X)
                        hi > (double)(e->n - 1) ? e->n - 1 : (size_t)hi, best);
 }
 
+/* The integral of Z on nodes FINE_SPACING or closer (aligned with the grid), Simpson's rule on each
+ * interval: accurate to about FINE_SPACING^2 times a kink's change of slope, whatever the grid. */
+#define FINE_SPACING 0.002 /* m */
+static int build_integral(RoadEnvelope *e)
+{
+    double per_cell = ceil(e->dx / FINE_SPACING - 1e-9);
+    e->fine_dx = e->dx / per_cell;
+    e->fine_n = (e->n - 1) * (size_t)per_cell + 1;
+    for (int side = 0; side < ROAD_SIDES; side++) {
+        double *z = malloc(e->fine_n * sizeof *z), *integral = malloc(e->fine_n * sizeof *integral), slope;
+        e->fine_z[side] = z;
+        e->integral[side] = integral;
+        if (!z || !integral) return 0;
+        road_envelope_at(e, side, e->x0, &z[0], &slope);
+        integral[0] = 0.0;
+        for (size_t i = 1; i < e->fine_n; i++) {
+            double x = e->x0 + (double)i * e->fine_dx, mid;
+            road_envelope_at(e, side, x - 0.5 * e->fine_dx, &mid, &slope);
+            road_envelope_at(e, side, x, &z[i], &slope);
+            integral[i] = integral[i - 1] + e->fine_dx / 6.0 * (z[i - 1] + 4.0 * mid + z[i]);
+        }
+    }
+    return 1;
+}
+
 RoadEnvelope *road_envelope_create(const RoadProfile *profile, double radius, char *err, size_t err_len)
 {
     if (!(radius > 0.0) || !isfinite(radius)) {
@@ -109,6 +138,7 @@ RoadEnvelope *road_envelope_create(const RoadProfile *profile, double radius, ch
         for (size_t j = 0; j < e->n; j++)
             e->contact[side][j] = touch_all(e, z, e->x0 + (double)j * e->dx).index;
     }
+    if (!build_integral(e)) goto no_memory;
     return e;
 no_memory:
     road_envelope_destroy(e);
@@ -119,7 +149,11 @@ no_memory:
 void road_envelope_destroy(RoadEnvelope *e)
 {
     if (!e) return;
-    for (int side = 0; side < ROAD_SIDES; side++) free(e->contact[side]);
+    for (int side = 0; side < ROAD_SIDES; side++) {
+        free(e->contact[side]);
+        free(e->fine_z[side]);
+        free(e->integral[side]);
+    }
     free(e);
 }
 
@@ -158,3 +192,16 @@ void road_envelope_at(const RoadEnvelope *e, int side, double X, double *z, doub
     *z = best.z;
     *dzdx = best.slope;
 }
+
+double road_envelope_integral(const RoadEnvelope *e, int side, double X, double z_at_x)
+{
+    double s = (X - e->x0) / e->fine_dx, mid, slope;
+    if (!(s > 0.0)) return 0.0; /* Z = 0 before the grid */
+    if (s >= (double)(e->fine_n - 1)) return e->integral[side][e->fine_n - 1];
+    size_t i = (size_t)s;
+    double xi = e->x0 + (double)i * e->fine_dx;
+    road_envelope_at(e, side, 0.5 * (xi + X), &mid, &slope);
+    return e->integral[side][i] + (X - xi) / 6.0 * (e->fine_z[side][i] + 4.0 * mid + z_at_x);
+}
+
+double road_envelope_integral_spacing(const RoadEnvelope *e) { return e->fine_dx; }

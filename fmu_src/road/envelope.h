@@ -30,4 +30,11 @@ double road_envelope_radius(const RoadEnvelope *e); /* m */
 /* Height of the disc's lowest point (m) with its centre above x, and its derivative dZ/dx (m/m). */
 void road_envelope_at(const RoadEnvelope *e, int side, double x, double *z, double *dzdx);
 
+/* The integral of Z from the grid's first point to X (m^2), given Z at X (z_at_x, from
+ * road_envelope_at): a table at road_envelope_integral_spacing() or closer, and Simpson's rule from
+ * the node below X.  Continuous in X; its difference over an interval is the interval's area under Z,
+ * exact but for about spacing^2 times a kink's change of slope. */
+double road_envelope_integral(const RoadEnvelope *e, int side, double x, double z_at_x);
+double road_envelope_integral_spacing(const RoadEnvelope *e); /* m */
+
 #endif

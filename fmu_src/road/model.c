@@ -4,7 +4,7 @@
  * same profile; the delay between axles follows from their hub_x.  Each track is flat across its
  * width; the lateral tilt turns the whole ground as a plane about the left track's line.  With
  * envelope_radius > 0 the cam outputs give the profile as a disc of that radius sees it
- * (envelope.c), at five points over the row an enveloping tire asks for.  The road has no state, so model_step
+ * (envelope.c), averaged over five strips of the row an enveloping tire asks for.  The road has no state, so model_step
  * only refreshes the outputs from the held inputs.
  *
  * The profile is kept across fmi2Reset while every parameter that shapes it (and the size and
@@ -253,8 +253,39 @@ static void enveloped(const RoadData *data, int side, double x, double *z, doubl
 }
 
 /* The cam outputs at m->time (on demand: only an enveloping tire reads them): CAMS cams spread evenly
- * over hub_x +- cam_half_base. */
+ * over hub_x +- cam_half_base, each standing for the strip of the row around it, as wide as the
+ * cams' spacing.  With an envelope a cam's height is the mean of the disc envelope over its strip and
+ * its slope the difference of the envelope across it over the width: the exact derivative of the
+ * mean, continuous even where the envelope has a kink (a disc meeting a log), so an enveloping tire's
+ * damper sees no jump.  A strip narrower than the integral's table takes Simpson's rule. */
 #define CAMS 5
+static void strip_cams(const RoadData *data, int side, double x, double half_base, double cam_z[CAMS],
+                       double cam_dzdx[CAMS])
+{
+    double spacing = 2.0 * half_base / (CAMS - 1), edge_z[CAMS + 1], edge_area[CAMS + 1], slope;
+    const RoadEnvelope *e = data->envelope;
+    if (!e || !(spacing > 1e-9)) { /* a point per cam */
+        for (int k = 0; k < CAMS; k++) enveloped(data, side, x + (k - (CAMS - 1) / 2.0) * spacing, &cam_z[k], &cam_dzdx[k]);
+        return;
+    }
+    int narrow = spacing < road_envelope_integral_spacing(e);
+    for (int k = 0; k <= CAMS; k++) {
+        double edge = x + (k - CAMS / 2.0) * spacing;
+        road_envelope_at(e, side, edge, &edge_z[k], &slope);
+        if (!narrow) edge_area[k] = road_envelope_integral(e, side, edge, edge_z[k]);
+    }
+    for (int k = 0; k < CAMS; k++) {
+        cam_dzdx[k] = (edge_z[k + 1] - edge_z[k]) / spacing;
+        if (narrow) {
+            double centre;
+            road_envelope_at(e, side, x + (k - (CAMS - 1) / 2.0) * spacing, &centre, &slope);
+            cam_z[k] = (edge_z[k] + 4.0 * centre + edge_z[k + 1]) / 6.0;
+        } else {
+            cam_z[k] = (edge_area[k + 1] - edge_area[k]) / spacing;
+        }
+    }
+}
+
 fmi2Status model_on_demand(ModelInstance *m)
 {
     static const int CAM_Z[CAMS] = {R_cam_z_0_fl, R_cam_z_1_fl, R_cam_z_2_fl, R_cam_z_3_fl, R_cam_z_4_fl};
@@ -263,13 +294,12 @@ fmi2Status model_on_demand(ModelInstance *m)
     const RoadData *data = m->priv;
     if (!data || !data->profile) return model_error(m, "road: outputs asked before a successful set-up");
     for (int w = 0; w < N_WHEELS; w++) {
-        int side = WHEEL_SIDE[w];
-        double x = m->r[R_hub_x(w)], half_base = m->r[R_cam_half_base(w)];
+        double cam_z[CAMS], cam_dzdx[CAMS], half_base = m->r[R_cam_half_base(w)];
         double lift = tilt_plane(m, m->time, m->r[R_hub_y(w)]).z;
+        strip_cams(data, WHEEL_SIDE[w], m->r[R_hub_x(w)], half_base, cam_z, cam_dzdx);
         for (int k = 0; k < CAMS; k++) {
-            double offset = (2.0 * k / (CAMS - 1) - 1.0) * half_base;
-            enveloped(data, side, x + offset, &m->r[CAM_Z[k] + w], &m->r[CAM_DZDX[k] + w]);
-            m->r[CAM_Z[k] + w] += lift;
+            m->r[CAM_Z[k] + w] = cam_z[k] + lift;
+            m->r[CAM_DZDX[k] + w] = cam_dzdx[k];
         }
         m->r[R_cam_base(w)] = 2.0 * half_base;
     }

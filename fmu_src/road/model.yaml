@@ -164,67 +164,67 @@ variables:
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Cam 0 of 5, centred above hub_x + (0/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+    description: "Cam 0 of 5, centred above hub_x + (0/4 - 1) cam_half_base: the mean, over a strip cam_half_base / 2 wide, of the lowest point of a disc of envelope_radius resting on the track (with envelope_radius 0, or cam_half_base 0: the point value)"
   - name: cam_dzdx_0
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_z_0 along x"
+    description: "Derivative of cam_z_0 along x (the envelope's change across the strip over its width)"
   - name: cam_z_1
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Cam 1 of 5, centred above hub_x + (2/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+    description: "Cam 1 of 5, centred above hub_x + (2/4 - 1) cam_half_base: the mean, over a strip cam_half_base / 2 wide, of the lowest point of a disc of envelope_radius resting on the track (with envelope_radius 0, or cam_half_base 0: the point value)"
   - name: cam_dzdx_1
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_z_1 along x"
+    description: "Derivative of cam_z_1 along x (the envelope's change across the strip over its width)"
   - name: cam_z_2
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Cam 2 of 5, centred above hub_x + (4/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+    description: "Cam 2 of 5, centred above hub_x + (4/4 - 1) cam_half_base: the mean, over a strip cam_half_base / 2 wide, of the lowest point of a disc of envelope_radius resting on the track (with envelope_radius 0, or cam_half_base 0: the point value)"
   - name: cam_dzdx_2
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_z_2 along x"
+    description: "Derivative of cam_z_2 along x (the envelope's change across the strip over its width)"
   - name: cam_z_3
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Cam 3 of 5, centred above hub_x + (6/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+    description: "Cam 3 of 5, centred above hub_x + (6/4 - 1) cam_half_base: the mean, over a strip cam_half_base / 2 wide, of the lowest point of a disc of envelope_radius resting on the track (with envelope_radius 0, or cam_half_base 0: the point value)"
   - name: cam_dzdx_3
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_z_3 along x"
+    description: "Derivative of cam_z_3 along x (the envelope's change across the strip over its width)"
   - name: cam_z_4
     per_wheel: true
     causality: output
     on_demand: true
     unit: m
     depends: [hub_x, hub_y, cam_half_base]
-    description: "Cam 4 of 5, centred above hub_x + (8/4 - 1) cam_half_base: the lowest point of a disc of envelope_radius resting on the track"
+    description: "Cam 4 of 5, centred above hub_x + (8/4 - 1) cam_half_base: the mean, over a strip cam_half_base / 2 wide, of the lowest point of a disc of envelope_radius resting on the track (with envelope_radius 0, or cam_half_base 0: the point value)"
   - name: cam_dzdx_4
     per_wheel: true
     causality: output
     on_demand: true
     unit: "1"
     depends: [hub_x, cam_half_base]
-    description: "Derivative of cam_z_4 along x"
+    description: "Derivative of cam_z_4 along x (the envelope's change across the strip over its width)"

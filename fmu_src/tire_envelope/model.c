@@ -1,13 +1,13 @@
 /* Enveloping tire (docs/tires.md): the tandem cam model of Schmeitz (2004) with circular cams of the
- * unloaded radius, its two cams widened to a row of five, feeding the contact law of tire_contact.h.
+ * unloaded radius, its two cams widened to a row of five strips over the contact patch, feeding the
+ * contact law of tire_contact.h.
  *
- * Per wheel the road gives the heights and slopes of five cams (the lowest points of discs of the
- * unloaded radius resting on the road), evenly spaced over cam_base = tandem_ratio x 2a and centred
- * on the hub; a is the contact half-length at the nominal load, fixed, so the cams filter the road
- * alone.  The effective road plane under the hub has the cams' mean height and their least-squares
- * slope, both weighted by a parabolic contact pressure.  With circular cams the row reproduces the
- * smooth S-shaped rise over a step that two cams give only with fitted superelliptic ones.
- * State: the lateral deflection of each wheel.
+ * Per wheel the road gives the height and slope of each of five cams: the disc envelope of the road
+ * (discs of the unloaded radius) averaged over the cam's strip.  The strips tile the contact length
+ * 2a, their centres evenly over cam_base = tandem_ratio x 2a around the hub; a is the contact
+ * half-length at the nominal load, fixed, so the cams filter the road alone.  The effective road
+ * plane under the hub has the cams' mean height and their least-squares slope, both weighted by a
+ * parabolic contact pressure.  State: the lateral deflection of each wheel.
  */
 #include <math.h>
 #include <stdlib.h>

@@ -2,7 +2,7 @@ name: tire_envelope
 description: >-
   Enveloping tire for each of the six wheels (the role FTire has in Baez 2014): the tandem cam model
   of Schmeitz (2004) with circular cams of the unloaded radius, its two cams widened to a row of
-  cams along the contact patch: five cams over 0.8 x the contact length at the nominal load,
+  five strips that tile the contact length at the nominal load (their centres over 0.8 x it),
   weighted by a parabolic contact pressure. The cams' heights come from the road (the profile as a
   disc of the tire's radius sees it); their weighted mean and slope give the effective road plane,
   on which the contact law of tire_point acts (docs/tires.md). In the rigid limit it rolls like a
@@ -50,25 +50,25 @@ variables:
   - {name: wheel_roll_rate, per_wheel: true, type: Real, causality: input, unit: rad/s, start: 0.0,
      description: "Angular velocity of the wheel carrier about the heading axis (moves the contact point sideways)"}
   - {name: cam_z_0, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of cam 0 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (0/4 - 1) cam_half_base"}
+     description: "Height of cam 0 of 5: the mean over its strip (cam_base / 4 wide, centred at hub_x + (0/4 - 1) cam_half_base) of the lowest point of a disc of the unloaded radius resting on the road"}
   - {name: cam_dzdx_0, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of cam 0's height along x"}
+     description: "Slope of cam 0's height along x (the envelope's change across the strip over its width)"}
   - {name: cam_z_1, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of cam 1 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (2/4 - 1) cam_half_base"}
+     description: "Height of cam 1 of 5: the mean over its strip (cam_base / 4 wide, centred at hub_x + (2/4 - 1) cam_half_base) of the lowest point of a disc of the unloaded radius resting on the road"}
   - {name: cam_dzdx_1, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of cam 1's height along x"}
+     description: "Slope of cam 1's height along x (the envelope's change across the strip over its width)"}
   - {name: cam_z_2, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of cam 2 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (4/4 - 1) cam_half_base"}
+     description: "Height of cam 2 of 5: the mean over its strip (cam_base / 4 wide, centred at hub_x + (4/4 - 1) cam_half_base) of the lowest point of a disc of the unloaded radius resting on the road"}
   - {name: cam_dzdx_2, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of cam 2's height along x"}
+     description: "Slope of cam 2's height along x (the envelope's change across the strip over its width)"}
   - {name: cam_z_3, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of cam 3 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (6/4 - 1) cam_half_base"}
+     description: "Height of cam 3 of 5: the mean over its strip (cam_base / 4 wide, centred at hub_x + (6/4 - 1) cam_half_base) of the lowest point of a disc of the unloaded radius resting on the road"}
   - {name: cam_dzdx_3, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of cam 3's height along x"}
+     description: "Slope of cam 3's height along x (the envelope's change across the strip over its width)"}
   - {name: cam_z_4, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
-     description: "Height of cam 4 of 5 (the lowest point of a disc of the unloaded radius on the road), at hub_x + (8/4 - 1) cam_half_base"}
+     description: "Height of cam 4 of 5: the mean over its strip (cam_base / 4 wide, centred at hub_x + (8/4 - 1) cam_half_base) of the lowest point of a disc of the unloaded radius resting on the road"}
   - {name: cam_dzdx_4, per_wheel: true, type: Real, causality: input, unit: "1", start: 0.0,
-     description: "Slope of cam 4's height along x"}
+     description: "Slope of cam 4's height along x (the envelope's change across the strip over its width)"}
   - {name: cam_base, per_wheel: true, type: Real, causality: input, unit: m, start: 0.0,
      description: "Length of the row of cams the road computed these heights for (its cam_base output)"}
   - {name: road_cam_radius, type: Real, causality: input, unit: m, start: -1.0,
