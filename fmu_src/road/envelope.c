@@ -16,7 +16,13 @@ struct RoadEnvelope {
     size_t fine_n;                /* its nodes, from x0 to the grid's last point */
     double *fine_z[ROAD_SIDES];   /* Z at each node, m */
     double *integral[ROAD_SIDES]; /* the integral of Z from x0 to each node, m^2 */
+    double *block_top[ROAD_SIDES]; /* per BLOCK vertices from BLOCK b on: the highest of them and of
+                                      the next block's first vertex, m (prunes the set-up's search) */
+    size_t *level_end[ROAD_SIDES]; /* per grid cell: the last cell of the level run it starts (Z is
+                                      the cell's height throughout), NOT_LEVEL if it is not level */
 };
+
+#define NOT_LEVEL ((size_t)-1)
 
 /* One candidate contact's height of the disc's lowest point and its slope dZ/dx. */
 typedef struct {
@@ -82,15 +88,69 @@ static Contact touch_range(const RoadEnvelope *e, const double *z, double X, siz
     return best;
 }
 
-/* Every vertex and segment within the disc's reach of X (set-up, and queries off the grid). */
-static Contact touch_all(const RoadEnvelope *e, const double *z, double X)
+#define BLOCK 32
+
+/* Every vertex and segment within the disc's reach of X (set-up, and queries off the grid).  The
+ * segment under X first: a block of vertices none of which is above the best contact so far cannot
+ * hold a better one (a contact is never above its vertices), so it is passed over whole. */
+static Contact touch_all(const RoadEnvelope *e, int side, const double *z, double X)
 {
     Contact best = {-HUGE_VAL, 0.0, 0};
     double lo = floor((X - e->radius - e->x0) / e->dx), hi = ceil((X + e->radius - e->x0) / e->dx);
     touch_outside(&best, e, X);
     if (hi < 0.0 || lo > (double)(e->n - 1)) return best;
-    return touch_range(e, z, X, lo < 0.0 ? 0 : (size_t)lo,
-                       hi > (double)(e->n - 1) ? e->n - 1 : (size_t)hi, best);
+    size_t first = lo < 0.0 ? 0 : (size_t)lo, last = hi > (double)(e->n - 1) ? e->n - 1 : (size_t)hi;
+    double under = floor((X - e->x0) / e->dx);
+    if (under >= (double)first && under < (double)last) {
+        size_t j = (size_t)under;
+        best = touch_range(e, z, X, j, j + 1, best);
+    }
+    for (size_t start = first; start <= last; start = (start / BLOCK + 1) * BLOCK) {
+        size_t stop = (start / BLOCK + 1) * BLOCK; /* the block's vertices start..stop-1, segments to stop */
+        if (e->block_top[side][start / BLOCK] <= best.z) continue;
+        best = touch_range(e, z, X, start, stop < last ? stop : last, best);
+    }
+    return best;
+}
+
+static int build_block_tops(RoadEnvelope *e)
+{
+    size_t blocks = (e->n + BLOCK - 1) / BLOCK;
+    for (int side = 0; side < ROAD_SIDES; side++) {
+        const double *z = road_grid_heights(e->profile, side);
+        double *top = malloc(blocks * sizeof *top);
+        e->block_top[side] = top;
+        if (!top) return 0;
+        for (size_t b = 0; b < blocks; b++) {
+            top[b] = -HUGE_VAL;
+            for (size_t i = b * BLOCK; i <= (b + 1) * BLOCK && i < e->n; i++)
+                if (z[i] > top[b]) top[b] = z[i];
+        }
+    }
+    return 1;
+}
+
+static int level(const double *z, size_t first, size_t last, size_t n);
+
+/* Is Z constant over grid cell j, at the height of its vertices (every candidate contact of its two
+ * ends, the segment under the cell among them, at one height)? */
+static int level_cell(const RoadEnvelope *e, int side, size_t j)
+{
+    size_t a = e->contact[side][j], b = e->contact[side][j + 1];
+    size_t first = a < b ? a : b, last = (a > b ? a : b) + 1;
+    return first <= j && last >= j + 1 && level(road_grid_heights(e->profile, side), first, last, e->n);
+}
+
+static int build_level_runs(RoadEnvelope *e)
+{
+    for (int side = 0; side < ROAD_SIDES; side++) {
+        size_t *end = malloc((e->n > 1 ? e->n - 1 : 1) * sizeof *end);
+        e->level_end[side] = end;
+        if (!end) return 0;
+        for (size_t j = e->n - 1; j-- > 0;) /* neighbouring level cells share a vertex, so one height */
+            end[j] = !level_cell(e, side, j) ? NOT_LEVEL : (j + 2 < e->n && end[j + 1] != NOT_LEVEL ? end[j + 1] : j);
+    }
+    return 1;
 }
 
 /* The integral of Z on nodes FINE_SPACING or closer (aligned with the grid), Simpson's rule on each
@@ -106,12 +166,18 @@ static int build_integral(RoadEnvelope *e)
         e->fine_z[side] = z;
         e->integral[side] = integral;
         if (!z || !integral) return 0;
+        const double *heights = road_grid_heights(e->profile, side);
         road_envelope_at(e, side, e->x0, &z[0], &slope);
         integral[0] = 0.0;
         for (size_t i = 1; i < e->fine_n; i++) {
             double x = e->x0 + (double)i * e->fine_dx, mid;
-            road_envelope_at(e, side, x - 0.5 * e->fine_dx, &mid, &slope);
-            road_envelope_at(e, side, x, &z[i], &slope);
+            size_t cell = (i - 1) / (size_t)per_cell;
+            if (e->level_end[side][cell] != NOT_LEVEL) { /* Z is the cell's height: no search */
+                z[i] = mid = heights[cell];
+            } else {
+                road_envelope_at(e, side, x - 0.5 * e->fine_dx, &mid, &slope);
+                road_envelope_at(e, side, x, &z[i], &slope);
+            }
             integral[i] = integral[i - 1] + e->fine_dx / 6.0 * (z[i - 1] + 4.0 * mid + z[i]);
         }
     }
@@ -131,14 +197,15 @@ RoadEnvelope *road_envelope_create(const RoadProfile *profile, double radius, ch
     e->n = road_grid_points(profile);
     e->x0 = road_grid_x(profile, 0);
     e->dx = road_grid_x(profile, 1) - e->x0;
+    if (!build_block_tops(e)) goto no_memory;
     for (int side = 0; side < ROAD_SIDES; side++) {
         const double *z = road_grid_heights(profile, side);
         e->contact[side] = malloc(e->n * sizeof(size_t));
         if (!e->contact[side]) goto no_memory;
         for (size_t j = 0; j < e->n; j++)
-            e->contact[side][j] = touch_all(e, z, e->x0 + (double)j * e->dx).index;
+            e->contact[side][j] = touch_all(e, side, z, e->x0 + (double)j * e->dx).index;
     }
-    if (!build_integral(e)) goto no_memory;
+    if (!build_level_runs(e) || !build_integral(e)) goto no_memory;
     return e;
 no_memory:
     road_envelope_destroy(e);
@@ -153,6 +220,8 @@ void road_envelope_destroy(RoadEnvelope *e)
         free(e->contact[side]);
         free(e->fine_z[side]);
         free(e->integral[side]);
+        free(e->level_end[side]);
+        free(e->block_top[side]);
     }
     free(e);
 }
@@ -175,7 +244,7 @@ void road_envelope_at(const RoadEnvelope *e, int side, double X, double *z, doub
     double s = (X - e->x0) / e->dx;
     Contact best;
     if (!(s >= 0.0 && s < (double)(e->n - 1))) {
-        best = touch_all(e, heights, X);
+        best = touch_all(e, side, heights, X);
     } else {
         size_t j = (size_t)s, a = e->contact[side][j], b = e->contact[side][j + 1];
         size_t first = a < b ? a : b, last = (a > b ? a : b) + 1;
@@ -205,3 +274,18 @@ double road_envelope_integral(const RoadEnvelope *e, int side, double X, double 
 }
 
 double road_envelope_integral_spacing(const RoadEnvelope *e) { return e->fine_dx; }
+
+int road_envelope_level(const RoadEnvelope *e, int side, double x_lo, double x_hi, double *z)
+{
+    double x_last = e->x0 + (double)(e->n - 1) * e->dx;
+    if (x_lo >= x_last || x_hi <= e->x0) { /* beyond the grid: flat at 0 */
+        *z = 0.0;
+        return 1;
+    }
+    double lo = (x_lo - e->x0) / e->dx, hi = (x_hi - e->x0) / e->dx;
+    if (!(lo >= 0.0) || !(hi < (double)(e->n - 1))) return 0;
+    size_t first = (size_t)lo, end = e->level_end[side][first];
+    if (end == NOT_LEVEL || end < (size_t)hi) return 0;
+    *z = road_grid_heights(e->profile, side)[first];
+    return 1;
+}

@@ -37,4 +37,8 @@ void road_envelope_at(const RoadEnvelope *e, int side, double x, double *z, doub
 double road_envelope_integral(const RoadEnvelope *e, int side, double x, double z_at_x);
 double road_envelope_integral_spacing(const RoadEnvelope *e); /* m */
 
+/* Is Z constant over [x_lo, x_hi] (a level stretch, or beyond the grid)?  1 and its height in *z,
+ * else 0 (it may still be constant). */
+int road_envelope_level(const RoadEnvelope *e, int side, double x_lo, double x_hi, double *z);
+
 #endif

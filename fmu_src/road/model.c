@@ -268,6 +268,14 @@ static void strip_cams(const RoadData *data, int side, double x, double half_bas
         for (int k = 0; k < CAMS; k++) enveloped(data, side, x + (k - (CAMS - 1) / 2.0) * spacing, &cam_z[k], &cam_dzdx[k]);
         return;
     }
+    double level_z;
+    if (road_envelope_level(e, side, x - 0.5 * CAMS * spacing, x + 0.5 * CAMS * spacing, &level_z)) {
+        for (int k = 0; k < CAMS; k++) {
+            cam_z[k] = level_z;
+            cam_dzdx[k] = 0.0;
+        }
+        return;
+    }
     int narrow = spacing < road_envelope_integral_spacing(e);
     for (int k = 0; k <= CAMS; k++) {
         double edge = x + (k - CAMS / 2.0) * spacing;
