@@ -147,7 +147,10 @@ def test_over_a_log_the_forces_stay_physical_and_do_not_move_with_the_road_grid(
     """A full-width half-round log, 0.1 m high (a semicircle), at 1 m/s: the peak vertical force stays
     under 3x the static load, and the peak and the sum of RMS dynamic forces change by less than 2 %
     between road grids of 0.02 and 0.0025 m. The point tire, for contrast, shows the artefact the
-    enveloping tire removes: peaks of more than 10x the static load that grow as the grid refines."""
+    enveloping tire removes: peaks of more than 10x the static load that grow as the grid refines.
+    And the force rises smoothly while the cams meet the log: no step of 1 ms changes any wheel's
+    force by 1 % of its static load (a cam that is a point of the envelope, not the mean over its
+    strip, gives a damper jump of about 20 kN where it first touches the log's flank)."""
     track = tmp_path / "log.csv"
     track.write_text("position,side,height,length,shape\n5.0,both,0.10,0.20,halfround\n")
     runs = {}
@@ -156,6 +159,10 @@ def test_over_a_log_the_forces_stay_physical_and_do_not_move_with_the_road_grid(
             road = {"mode": "track", "track_file": str(track), "dx": dx}
             result, _ = simulate(machine(tmp_path, tire, road, name=f"{dx}.yaml"))
             runs[(tire, dx)] = tire_loads(result)
+            if tire == "envelope":
+                for w in WHEELS:
+                    force = result.signal(f"tire.tire_fz_{w}")
+                    assert np.abs(np.diff(force)).max() < 0.01 * force[0], (dx, w)
     for (tire, dx), (static, peak, rms) in runs.items():
         print(f"{tire}, dx {dx}: peak {peak.max() / 1e3:.1f} kN = {(peak / static).max():.2f} x static, "
               f"sum of RMS {rms / 1e3:.2f} kN")
