@@ -1,5 +1,5 @@
 # The XT28 system (xt28.yaml) wired for a controller suspension (susp_semiactive or susp_active):
-# the passive wiring plus the sensor signals the EGH / L-EGH law reads (DESIGN.md §4): sprung vertical
+# the passive wiring plus the sensor signals the EGH / L-EGH law reads : sprung vertical
 # velocity at each unit, wheel acceleration, pitch and roll, and the tire deflection (read by the
 # controller only when its parameter ideal_feedback is true; otherwise it is estimated).
 # The run configs include this file and a tire (configs/tires/) and set components.susp.fmu. Included `connections` lists are

@@ -2,7 +2,7 @@
 #
 # Every value carries its source:
 #   thesis T<n> / A / B  = Baez (2014), Table n / Appendix A / Appendix B
-#   data pack §x         = ../shared/reference/domain-data.md, section x
+#   ECU source           = the XT28 suspension-ECU source code (docs/data-sources.md)
 #   computed             = derived here from the values it names (a test recomputes it)
 #   estimate             = an engineering guess, to be replaced when better data appears
 #
@@ -13,18 +13,18 @@
 
 vehicle:
   layout:
-    axle_x_front:  {value: 0.0,   unit: m, source: "data pack §1.1 (front axle is the origin)"}
-    axle_x_middle: {value: -3.70, unit: m, source: "data pack §1.1 (lengthToMidOfForwarder_m)"}
-    axle_x_rear:   {value: -6.05, unit: m, source: "data pack §1.1 (lengthOfForwarder_m)"}
-    track:         {value: 2.35,  unit: m, source: "data pack §1.1 (widthOfForwarder_m)"}
+    axle_x_front:  {value: 0.0,   unit: m, source: "ECU source (front axle is the origin)"}
+    axle_x_middle: {value: -3.70, unit: m, source: "ECU source (lengthToMidOfForwarder_m)"}
+    axle_x_rear:   {value: -6.05, unit: m, source: "ECU source (lengthOfForwarder_m)"}
+    track:         {value: 2.35,  unit: m, source: "ECU source (widthOfForwarder_m)"}
 
   arm:
     # Pendulum arm: pivot on the chassis, wheel hub at the free end, hydraulic cylinder between a
     # chassis mount and an eye on the arm. l(alpha)^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha).
-    length:        {value: 1.008,   unit: m,   source: "data pack §1.1 (l1, pivot to wheel centre)"}
-    eye_distance:  {value: 1.2098,  unit: m,   source: "data pack §1.1 (fit to thesis T2: a)"}
-    mount_distance: {value: 0.4794, unit: m,   source: "data pack §1.1 (fit to thesis T2: b)"}
-    mount_angle:   {value: 0.9271188987, unit: rad, source: "data pack §1.1 (fit to thesis T2: gamma0 = 53.12 deg)"}
+    length:        {value: 1.008,   unit: m,   source: "ECU source (l1, pivot to wheel centre)"}
+    eye_distance:  {value: 1.2098,  unit: m,   source: "computed: fit to thesis T2 (docs/data-sources.md)"}
+    mount_distance: {value: 0.4794, unit: m,   source: "computed: fit to thesis T2 (docs/data-sources.md)"}
+    mount_angle:   {value: 0.9271188987, unit: rad, source: "computed: fit to thesis T2, gamma0 = 53.12 deg (docs/data-sources.md)"}
     mean_angle:    {value: -0.1069886831472524, unit: rad, source: "thesis T2 (-6.13 deg, actuator 1.049 m)"}
     # +1: the wheel is ahead of its pivot (leading arm); -1: behind it (trailing arm).
     direction_front:  {value: 1.0,  unit: "1", source: estimate}
@@ -36,7 +36,7 @@ vehicle:
     inertia_along:   {value: 10.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
     inertia_lateral: {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
     inertia_normal:  {value: 41.0,  unit: kg.m2, source: "estimate (box 1.0 x 0.3 x 0.3 m)"}
-    cylinder_bore_area: {value: 0.00785, unit: m2, source: "data pack §1.1 (100 mm bore)"}
+    cylinder_bore_area: {value: 0.00785, unit: m2, source: "ECU source (100 mm bore)"}
     stroke_min:    {value: 0.820,   unit: m,   source: "thesis T2"}
     stroke_max:    {value: 1.320,   unit: m,   source: "thesis T2"}
     # Chassis underside below the arm pivot, chosen so that the clearance at the mean arm angle is the
@@ -109,16 +109,16 @@ vehicle:
     - {name: logs,           mass: 10000.0,  x: -4.9, z: 2.2, box: [4.5, 2.3, 1.4], source: "thesis A (payload); position estimate"}
 
   seat:
-    # Operator seat on the front frame (data pack §1.4: 0-0.7 m behind the front axle, 2.3-2.8 m high).
+    # Operator seat on the front frame (estimate: 0-0.7 m behind the front axle, 2.3-2.8 m high).
     x: {value: -0.4, unit: m, source: estimate}
     y: {value: 0.0,  unit: m, source: estimate}
     z: {value: 2.5,  unit: m, source: estimate}
 
   drive:
-    # Straight travel at constant speed. The hydrostatic drive is modelled as a speed servo: a
-    # longitudinal force -c (v_x - v) shared by the six hubs along the chassis x axis.
-    speed_iso:    {value: 1.6667,   unit: m/s,   source: "issue 3 (6 km/h on ISO 8608 terrain)"}
-    speed_track:  {value: 1.0,      unit: m/s,   source: "estimate (data pack §2: tracks driven at 1-2 m/s)"}
+    # Straight travel at constant speed. The hydrostatic drive is modelled as a proportional-integral
+    # speed servo: a longitudinal force shared by the six hubs along the chassis x axis.
+    speed_iso:    {value: 1.6667,   unit: m/s,   source: "thesis (the XT28 specification: 6 km/h in forest ground)"}
+    speed_track:  {value: 1.0,      unit: m/s,   source: "estimate (vibration test tracks are driven at 1-2 m/s; docs/data-sources.md)"}
     servo_damping: {value: 300000.0, unit: N.s/m, source: "estimate (29 t over 0.1 s)"}
     # Integral action, so rolling resistance does not slow the machine: critical damping of the
     # speed loop, k_i = c^2 / (4 m) with m = 29.3 t.

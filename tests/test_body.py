@@ -1,7 +1,7 @@
 """XT28 vehicle body (fmu_src/xt28_body): the mechanics of body.c through ctypes, and the FMU.
 
 body.c is compiled on its own (no FMI) into the test's tmp directory.  References: thesis Table 2
-and data pack section 1.1 (geometry), conservation laws (free flight), static equilibrium.
+and the XT28 ECU source (geometry, docs/data-sources.md), conservation laws (free flight), static equilibrium.
 """
 
 from __future__ import annotations
@@ -195,7 +195,7 @@ def total_weight(b):
 
 def hold_on_springs(b, t_end, h, act_force=None, tire_damping_ratio=0.1, record=()):
     """Co-simulation of the body on linear point tires (k = tire_k_static, c = 0.1 k as the tire
-    FMU, DESIGN.md section 4) under zero-order hold, with constant actuator forces."""
+    FMU) under zero-order hold, with constant actuator forces."""
     x = b.initial_state()
     w, f = b.static_forces()
     u = np.zeros(NINPUT)
@@ -397,7 +397,7 @@ def test_arms_locked_ignores_actuator_forces(lib):
 
 @pytest.mark.parametrize("alpha_deg", [24.8, -6.13, -39.3])
 def test_static_actuator_force_from_arm_torque_balance(lib, alpha_deg):
-    """Arm torque balance about the pivot (virtual work, DESIGN.md section 4):
+    """Arm torque balance about the pivot (virtual work):
     F_act = (W - m_wheel g - m_arm g c_arm / L) (dz/dalpha) / (-dl/dalpha), within 0.5 %
     (the remainder is the small static pitch)."""
     alpha = math.radians(alpha_deg)

@@ -2,13 +2,13 @@
 
 References, per test:
 - quarter vehicle: the linear 2-DOF quarter car (as tests/test_quarter_vehicle.py) with the control law
-  and its 10 ms lag added analytically, and the passive suspension with the same spring (DESIGN.md §4:
+  and its 10 ms lag added analytically, and the passive suspension with the same spring (docs/controllers.md:
   sky-hook alone must cut sprung acceleration at body resonance, ground-hook alone dynamic tire force
   at wheel hop);
-- semi-active energy: a damper F = c (zu' - zs') with c in [c_min, c_max] (DESIGN.md §4, thesis Eq. 31);
+- semi-active energy: a damper F = c (zu' - zs') with c in [c_min, c_max] (thesis Eq. 31);
 - lag: the exact first-order response 1 - exp(-t / tau), tau = 10 ms (thesis §4.2.3);
 - levelling: thesis Eq. 16 (a spring to the horizontal plane through the centre of mass);
-- tire-deflection estimate: the tire FMU's true deflection (DESIGN.md §4: invert k_t + c_t s rather
+- tire-deflection estimate: the tire FMU's true deflection (docs/controllers.md: invert k_t + c_t s rather
   than d = F / k_t).
 """
 

@@ -1,11 +1,13 @@
 """Road FMU physics (fmu_src/road/road.c) through ctypes.
 
-References: ISO 8608 class table and synthesis = data pack §3.1/§3.2
-(/work/shared/reference/domain-data.md); left/right coherence = data pack §3.3 (isotropic surface,
-rho = z K1(z)); test-track estimate = data pack §2; the interface = DESIGN.md §4 "Road".
+References (docs/data-sources.md): the ISO 8608 class table and harmonic synthesis; the left/right
+coherence of an isotropic surface, rho = z K1(z); the test-track estimate. The interface: the README's
+FMU table.
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import csv
 import ctypes as C
@@ -23,7 +25,7 @@ TRACK_ESTIMATE = ROAD_DIR / "resources" / "skogforsk_track_estimate.csv"
 LEFT, RIGHT = 0, 1
 N0 = 0.1  # cycles/m, ISO 8608 reference spatial frequency
 CLASSES = "ABCDEFGH"
-# data pack §3.1: sigma_z over 0.011-2.83 cycles/m, mm, w = 2
+# ISO 8608 (docs/data-sources.md): sigma_z over 0.011-2.83 cycles/m, mm, w = 2
 SIGMA_Z_MM = dict(zip(CLASSES, [3.8, 7.6, 15.2, 30.5, 60.9, 121.8, 243.6, 487.2]))
 TRACK_WIDTH = 2.35  # m, configs/xt28.yaml layout.track
 
@@ -132,12 +134,12 @@ class Profile:
 
 
 def gd_n0(iso_class):
-    """data pack §3.1: geometric-mean G_d(n0) = 4^(k+1) 1e-6 m^3, k = 1 (A) .. 8 (H)."""
+    """ISO 8608 (docs/data-sources.md): geometric-mean G_d(n0) = 4^(k+1) 1e-6 m^3, k = 1 (A) .. 8 (H)."""
     return 4.0 ** (CLASSES.index(iso_class) + 2) * 1e-6
 
 
 def sigma_band(gd0, n1, n2):
-    """data pack §3.1, w = 2: sigma^2 = G_d(n0) n0^2 (1/n1 - 1/n2)."""
+    """ISO 8608 (docs/data-sources.md), w = 2: sigma^2 = G_d(n0) n0^2 (1/n1 - 1/n2)."""
     return np.sqrt(gd0 * N0**2 * (1.0 / n1 - 1.0 / n2))
 
 
@@ -145,7 +147,7 @@ def sigma_band(gd0, n1, n2):
 
 
 def test_class_f_rms_matches_iso_sigma(lib):
-    """data pack §3.1: class F sigma_z = 121.8 mm over 0.011-2.83 cycles/m, within 5 %.
+    """ISO 8608 (docs/data-sources.md): class F sigma_z = 121.8 mm over 0.011-2.83 cycles/m, within 5 %.
     Left track: the bin integrals make the grid variance (one period) equal the band integral, so it
     also holds to 1e-9 for any seed.  Right track: its harmonics mix two phases, |c_k|^2 =
     A_k^2 (1 + 2 rho s cos(phi - psi)) has mean A_k^2 only, so one seed scatters (~9 % RMS at class F,
@@ -163,7 +165,7 @@ def test_class_f_rms_matches_iso_sigma(lib):
 
 
 def test_class_f_welch_psd_follows_gd(lib):
-    """data pack §3.2: Welch PSD (one-sided, m^3) of a 1000 m class F profile within a factor 2 of
+    """ISO 8608 (docs/data-sources.md): Welch PSD (one-sided, m^3) of a 1000 m class F profile within a factor 2 of
     G_d(n) = G_d(n0) (n/n0)^-2 in log bands over 0.05-2 cycles/m."""
     dx = 0.02
     prof = Profile(lib, x_start=0.0, length=1000.0, dx=dx).iso("F", seed=7)
@@ -179,7 +181,7 @@ def test_class_f_welch_psd_follows_gd(lib):
 
 
 def test_harmonic_amplitudes_are_bin_integrals(lib):
-    """data pack §3.2: A_k = sqrt(2 G_d(n_k) dn) -- here the exact bin integral; the left track's
+    """ISO 8608 (docs/data-sources.md): A_k = sqrt(2 G_d(n_k) dn) -- here the exact bin integral; the left track's
     DFT over one period (n_k = k/P falls on DFT bin k) returns A_k for every k."""
     length, dx = 100.0, 0.05
     prof = Profile(lib, x_start=0.0, length=length, dx=dx).iso("F", seed=11)
@@ -209,7 +211,7 @@ def test_general_waviness_variance(lib, w):
 
 
 def test_all_classes_scale_with_sqrt_gd(lib):
-    """data pack §3.1: RMS proportional to sqrt(G_d(n0)): ratio 2 between neighbouring classes
+    """ISO 8608 (docs/data-sources.md): RMS proportional to sqrt(G_d(n0)): ratio 2 between neighbouring classes
     (same seed) to 1e-9, and the sigma_z column to its 0.1 mm rounding."""
     rms = {}
     for cls in CLASSES:
@@ -237,7 +239,7 @@ def test_bessel_k_integral_against_scipy(lib, nu):
 
 
 def test_coherence_function(lib):
-    """data pack §3.3: rho = z K1(z), z = 2 pi n B; B = 2.35 m: rho(0.05) = 0.72, rho(0.1) = 0.42,
+    """ISO 8608 (docs/data-sources.md): rho = z K1(z), z = 2 pi n B; B = 2.35 m: rho(0.05) = 0.72, rho(0.1) = 0.42,
     rho(0.2) = 0.13, rho(0.5) ~ 0.002; general w: 2 (z/2)^(w/2) K_{w/2}(z) / Gamma(w/2)."""
     for n, rho in [(0.05, 0.72), (0.1, 0.42), (0.2, 0.13), (0.5, 0.002)]:
         assert lib.road_iso_coherence(n, TRACK_WIDTH, 2.0) == pytest.approx(rho, abs=0.006)
@@ -253,7 +255,7 @@ def test_coherence_function(lib):
 
 @pytest.mark.parametrize("n_centre", [0.03, 0.05, 0.1, 0.2])
 def test_left_right_correlation_matches_z_k1(lib, n_centre):
-    """data pack §3.3: for each harmonic, Re(L_k conj(R_k)) / |L_k|^2 = rho_k + sqrt(1 - rho_k^2)
+    """ISO 8608 (docs/data-sources.md): for each harmonic, Re(L_k conj(R_k)) / |L_k|^2 = rho_k + sqrt(1 - rho_k^2)
     cos(psi_k - phi_k), an unbiased estimate of rho(n_k) = z K1(z) (scipy.special.k1) with variance
     (1 - rho^2)/2.  Averaged over the DFT bins of +-0.01 cycles/m around n_centre and 40 seeds; the
     tolerance is 4 standard errors of that mean."""
@@ -392,7 +394,7 @@ def test_track_obstacles_have_their_heights_and_positions(lib, tmp_path):
 
 
 def test_shipped_track_estimate_matches_data_pack(lib):
-    """data pack §2 [ESTIMATE]: ~60 m course from x = 5 m, 10-14 obstacles 0.10-0.30 m high,
+    """docs/data-sources.md (estimate): ~60 m course from x = 5 m, 10-14 obstacles 0.10-0.30 m high,
     0.3-0.6 m long, spaced 3-8 m, left/right with a few full-width; each at its peak in the road."""
     rows = [r for r in csv.DictReader(line for line in TRACK_ESTIMATE.open() if not line.startswith("#"))]
     assert "ESTIMATE" in TRACK_ESTIMATE.read_text()
@@ -510,7 +512,7 @@ def simulate_road_fmu(start_values):
 
 @pytest.mark.parametrize("mode", ["iso8608", "track"])
 def test_fmu_outputs_equal_ctypes_profile(lib, mode):
-    """DESIGN.md §4 "Road" through fmpy: for hub_x = 1.67 t + const over 5 s every per-wheel output
+    """the road interface (README) through fmpy: for hub_x = 1.67 t + const over 5 s every per-wheel output
     (height, slope, the five cams over +-0.1 m with no envelope) equals the ctypes profile at the
     recorded hub_x."""
     result = simulate_road_fmu({"mode": mode})
@@ -558,16 +560,13 @@ def brute_force_envelope(x_grid: np.ndarray, z: np.ndarray, X: float, r: float) 
     return max(best, float(np.max(heights[valid], initial=-np.inf)))
 
 
-@pytest.mark.parametrize("mode", ["iso8608", "track"])
-def test_disc_envelope_equals_the_brute_force_closed_form(tmp_path, mode):
-    """The road's cam heights for a disc of 0.72486 m (the set-up's contact bookkeeping, a query that
-    compares only the candidates between two neighbouring contacts, the level-road shortcut) against
-    the brute-force closed form over every vertex and segment, at 3000 random points of an ISO 8608
-    class F profile and of the obstacle track (grid 5 cm): equal to 1e-12 m."""
+@contextlib.contextmanager
+def enveloping_road(strings: dict, x_start: float, length: float, dx: float, radius: float):
+    """The road FMU through fmpy, set up with `strings` and a disc envelope of `radius` on the grid
+    x_start + j dx; yields (slave, value references, grid, the grid's heights)."""
     fmpy = pytest.importorskip("fmpy")
     from fmpy.fmi2 import FMU2Slave
 
-    radius, dx = 0.72486, 0.05
     description = fmpy.read_model_description(str(ROAD_FMU))
     vr = {v.name: v.valueReference for v in description.modelVariables}
     slave = FMU2Slave(guid=description.guid, unzipDirectory=fmpy.extract(str(ROAD_FMU)),
@@ -575,26 +574,36 @@ def test_disc_envelope_equals_the_brute_force_closed_form(tmp_path, mode):
     slave.instantiate()
     try:
         slave.setupExperiment(startTime=0.0)
-        slave.setString([vr["mode"]], [mode])
-        slave.setReal([vr["x_start"], vr["length"], vr["dx"], vr["envelope_radius"]], [-5.0, 90.0, dx, radius])
+        slave.setString([vr[name] for name in strings], list(strings.values()))
+        slave.setReal([vr["x_start"], vr["length"], vr["dx"], vr["envelope_radius"]], [x_start, length, dx, radius])
         slave.enterInitializationMode()
         slave.exitInitializationMode()
-        grid = -5.0 + dx * np.arange(int(round(90.0 / dx)) + 1)
+        grid = x_start + dx * np.arange(int(round(length / dx)) + 1)
         heights = []
         for x in grid:
             slave.setReal([vr["hub_x_fl"]], [float(x)])
             heights.append(slave.getReal([vr["road_z_fl"]])[0])
-        heights = np.array(heights)
+        yield slave, vr, grid, np.array(heights)
+    finally:
+        slave.terminate()
+        slave.freeInstance()
+
+
+@pytest.mark.parametrize("mode", ["iso8608", "track"])
+def test_disc_envelope_equals_the_brute_force_closed_form(tmp_path, mode):
+    """The road's cam heights for a disc of 0.72486 m (the set-up's contact bookkeeping, a query that
+    compares only the candidates between two neighbouring contacts, the level-road shortcut) against
+    the brute-force closed form over every vertex and segment, at 3000 random points of an ISO 8608
+    class F profile and of the obstacle track (grid 5 cm): equal to 1e-12 m."""
+    radius = 0.72486
+    with enveloping_road({"mode": mode}, -5.0, 90.0, 0.05, radius) as (slave, vr, grid, heights):
         rng = np.random.default_rng(7)
         worst = 0.0
         for X in rng.uniform(-6.0, 86.0, 3000):
             slave.setReal([vr["hub_x_fl"], vr["cam_half_base_fl"]], [float(X), 0.0])
             z = slave.getReal([vr["cam_z_2_fl"]])[0]
             worst = max(worst, abs(z - brute_force_envelope(grid, heights, X, radius)))
-        assert worst < 1e-12
-    finally:
-        slave.terminate()
-        slave.freeInstance()
+    assert worst < 1e-12
 
 
 def test_cams_are_strip_means_of_the_disc_envelope(tmp_path):
@@ -604,32 +613,13 @@ def test_cams_are_strip_means_of_the_disc_envelope(tmp_path):
     the brute-force closed form, sampled every 0.25 mm and integrated by the trapezoid rule, over a
     profile with a 0.1 m half-round log and a 0.1 m step (grid 5 cm, the integral's table 2 mm) at
     400 random hub positions: heights within 1e-6 m, slopes within 1e-9."""
-    fmpy = pytest.importorskip("fmpy")
-    from fmpy.fmi2 import FMU2Slave
-
-    radius, dx, half_base, cams = 0.72486, 0.05, 0.1658, 5
+    radius, half_base, cams = 0.72486, 0.1658, 5
     x = np.linspace(0.0, 8.0, 1601)
     log = np.sqrt(np.clip(0.1 ** 2 - (x - 2.0) ** 2, 0.0, None))
-    profile = np.column_stack([x, log + np.where(x >= 5.0, 0.1, 0.0)])
     csv = tmp_path / "log_and_step.csv"
-    np.savetxt(csv, profile, delimiter=",", header="x,z", comments="", fmt="%.9g")
-    description = fmpy.read_model_description(str(ROAD_FMU))
-    vr = {v.name: v.valueReference for v in description.modelVariables}
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=fmpy.extract(str(ROAD_FMU)),
-                      modelIdentifier="road", instanceName="road")
-    slave.instantiate()
-    try:
-        slave.setupExperiment(startTime=0.0)
-        slave.setString([vr["mode"], vr["profile_file"]], ["csv", str(csv)])
-        slave.setReal([vr["x_start"], vr["length"], vr["dx"], vr["envelope_radius"]], [0.0, 8.0, dx, radius])
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-        grid = dx * np.arange(int(round(8.0 / dx)) + 1)
-        heights = []
-        for g in grid:
-            slave.setReal([vr["hub_x_fl"]], [float(g)])
-            heights.append(slave.getReal([vr["road_z_fl"]])[0])
-        heights = np.array(heights)
+    np.savetxt(csv, np.column_stack([x, log + np.where(x >= 5.0, 0.1, 0.0)]), delimiter=",", header="x,z",
+               comments="", fmt="%.9g")
+    with enveloping_road({"mode": "csv", "profile_file": str(csv)}, 0.0, 8.0, 0.05, radius) as (slave, vr, grid, heights):
         fine = np.arange(0.5, 7.5, 0.00025)
         envelope = np.array([brute_force_envelope(grid, heights, X, radius) for X in fine])
         spacing = 2 * half_base / (cams - 1)
@@ -646,9 +636,6 @@ def test_cams_are_strip_means_of_the_disc_envelope(tmp_path):
                                      [brute_force_envelope(grid, heights, hi, radius)]])
                 worst_z = max(worst_z, abs(out[2 * k] - np.trapezoid(zs, xs) / spacing))
                 worst_slope = max(worst_slope, abs(out[2 * k + 1] - (zs[-1] - zs[0]) / spacing))
-        print(f"strip means: heights within {worst_z:.2e} m, slopes within {worst_slope:.2e}")
-        assert worst_z < 1e-6
-        assert worst_slope < 1e-9
-    finally:
-        slave.terminate()
-        slave.freeInstance()
+    print(f"strip means: heights within {worst_z:.2e} m, slopes within {worst_slope:.2e}")
+    assert worst_z < 1e-6
+    assert worst_slope < 1e-9

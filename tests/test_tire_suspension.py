@@ -55,7 +55,7 @@ def test_point_tire_never_pulls_over_a_bouncing_hub(fmus):
 
 # ---- passive suspension ---------------------------------------------------------------------
 
-L, A, B, GAMMA0 = 1.008, 1.2098, 0.4794, math.radians(53.12)  # data pack §1.1
+L, A, B, GAMMA0 = 1.008, 1.2098, 0.4794, math.radians(53.12)  # docs/data-sources.md
 ALPHA0 = math.radians(-6.13)  # thesis Table 2
 
 
@@ -88,5 +88,5 @@ def test_passive_suspension_spring_and_damper_through_the_motion_ratio(fmus):
                       inputs={"arm_angle_rl": alpha, "arm_rate_rl": rate}, outputs=["act_force_rl", "stroke_z_rl"])
     assert result["stroke_z_rl"][-1] == pytest.approx(travel, rel=1e-12)
     assert result["act_force_rl"][-1] == pytest.approx(expected, rel=1e-7)
-    # Motion ratio at equilibrium (data pack §1.1): the actuator carries about 2.11x the wheel force.
+    # Motion ratio at equilibrium (docs/data-sources.md): the actuator carries about 2.11x the wheel force.
     assert actuator_force_for_vertical(ALPHA0, 1.0) == pytest.approx(2.11, abs=0.01)

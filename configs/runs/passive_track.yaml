@@ -1,5 +1,5 @@
 description: >-
-  The XT28 with the passive suspension (per-axle spring and damper from configs/xt28.yaml) on the estimated Skogforsk obstacle track (fmu_src/road/resources/skogforsk_track_estimate.csv) at 1 m/s (3.6 km/h; data pack §2: tracks are driven at 1-2 m/s), 75 s so that the rear axle clears the last obstacle.
+  The XT28 with the passive suspension (per-axle spring and damper from configs/xt28.yaml) on the estimated Skogforsk obstacle track (fmu_src/road/resources/skogforsk_track_estimate.csv) at 1 m/s (3.6 km/h; vibration test tracks are driven at 1-2 m/s, docs/data-sources.md), 75 s so that the rear axle clears the last obstacle.
 include: [../xt28.yaml, ../tires/envelope.yaml]
 seed: 1
 components:

@@ -1,7 +1,7 @@
 /* The extended ground-hook (EGH) and levelled EGH (L-EGH) control law, shared by susp_semiactive and
- * susp_active (DESIGN.md §4 "Suspension and controllers"; Baez 2014 §4.2, Eq. 14, 16, 27-32).
+ * susp_active (docs/controllers.md; Baez 2014 §4.2, Eq. 14, 16, 27-32).
  *
- * Convention (DESIGN.md §4): z_s, z_u, z_r up-positive from the static equilibrium; F is the vertical
+ * Convention: z_s, z_u, z_r up-positive from the static equilibrium; F is the vertical
  * (quarter-vehicle) suspension force pushing the sprung and unsprung masses apart (up on the chassis,
  * down on the wheel):
  *
@@ -70,7 +70,7 @@ static inline double lag_advance(double y, double u, double decay) {
     return u + (y - u) * decay;
 }
 
-/* Desired semi-active damping (thesis Eq. 31, DESIGN.md §4): a damper gives F = c (zu' - zs'), so it
+/* Desired semi-active damping (thesis Eq. 31): a damper gives F = c (zu' - zs'), so it
  * can realise F_desired only when F_desired (zu' - zs') > 0; then c = F_desired / (zu' - zs') clipped
  * to [c_min, c_max], otherwise c_min. */
 static inline double semiactive_damping(double f_desired, double v_rel, double c_min, double c_max) {

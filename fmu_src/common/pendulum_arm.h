@@ -1,4 +1,4 @@
-/* Pendulum-arm kinematics shared by the body and the suspensions (thesis Table 2, data pack §1.1).
+/* Pendulum-arm kinematics shared by the body and the suspensions (thesis Table 2, the XT28 ECU source; docs/data-sources.md).
  *
  * Arm angle alpha [rad] from the chassis x axis, positive lifting the wheel towards the chassis.
  * Actuator between a chassis mount at distance b from the pivot and an eye on the arm at distance a:

@@ -67,7 +67,7 @@ variables:
     causality: parameter
     start: F
     allowed: [A, B, C, D, E, F, G, H]
-    description: "ISO 8608 class; geometric-mean G_d(0.1 cycles/m) = 4^(k+1) 1e-6 m^3, k = 1 (A) .. 8 (H) (data pack §3.1)"
+    description: "ISO 8608 class; geometric-mean G_d(0.1 cycles/m) = 4^(k+1) 1e-6 m^3, k = 1 (A) .. 8 (H) (ISO 8608; docs/data-sources.md)"
   - name: waviness
     causality: parameter
     unit: "1"

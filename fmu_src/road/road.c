@@ -241,7 +241,7 @@ double road_iso_coherence(double n, double track_width, double waviness)
  * equals that sum.  Phases phi_k, psi_k = 2 pi U, U from splitmix64(seed), drawn in order of k
  * (phi then psi).  Left track:  A_k cos(2 pi n_k x + phi_k);
  * right track: A_k [rho_k cos(2 pi n_k x + phi_k) + sqrt(1 - rho_k^2) cos(2 pi n_k x + psi_k)],
- * rho_k = road_iso_coherence(n_k): the isotropic-surface left/right correlation (data pack §3.3).
+ * rho_k = road_iso_coherence(n_k): the isotropic-surface left/right correlation (ISO 8608 (docs/data-sources.md)).
  * ============================================================================================= */
 
 double road_iso_class_gd_n0(const char *iso_class)

@@ -1,4 +1,4 @@
-/* Active suspension (DESIGN.md §4, thesis §4.2.3, Eq. 27-30); the law is common/egh_law.h.
+/* Active suspension (thesis §4.2.3, Eq. 27-30); the law is common/egh_law.h.
  *
  * Per wheel the vertical (quarter-vehicle) force is F_z,static + F, where F follows the EGH / L-EGH
  * force F_ctrl through a first-order lag (actuator dynamics), integrated exactly with F_ctrl held over

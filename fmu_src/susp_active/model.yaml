@@ -1,4 +1,4 @@
-# Active pendulum-arm suspension (DESIGN.md §4, thesis §4.2.3): per wheel the actuator force is the
+# Active pendulum-arm suspension (thesis §4.2.3): per wheel the actuator force is the
 # static force plus the EGH / L-EGH force of common/egh_law.h, through a first-order lag (actuator
 # dynamics), optionally limited. No passive spring: k_c is the only spring.
 # Same interface as susp_passive (act_force_*), plus the sensor inputs the law needs.
@@ -13,7 +13,7 @@ variables:
      description: "First-order lag on the actuator force (thesis: 10 ms); 0 = none; model_setup refuses < 0"}
   - {name: force_limit, type: Real, causality: parameter, unit: N, start: 0.0,
      description: "Limit on |actuator force| (static + control, along the actuator), 0 = none. From a pressure: F = p A, cylinder bore area A = 0.00785 m2 (xt28 arm.cylinder_bore_area), e.g. 25 MPa -> 196 kN; model_setup refuses < 0"}
-  # ---- control law (common/egh_law.h; DESIGN.md §4). Gains per axle, vertical (quarter-vehicle) sense.
+  # ---- control law (common/egh_law.h; docs/controllers.md). Gains per axle, vertical (quarter-vehicle) sense.
   - {name: control_law, type: String, causality: parameter, start: EGH, allowed: [EGH, L-EGH],
      description: "EGH = extended ground-hook (thesis Eq. 14/27); L-EGH = levelled EGH (thesis Eq. 16/28, adds k_l)"}
   - {name: b_s_front,  type: Real, causality: parameter, unit: N.s/m, start: 37900.0, min: 0.0, max: 1.0e6,

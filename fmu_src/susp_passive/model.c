@@ -1,4 +1,4 @@
-/* Passive suspension (DESIGN.md §4): F_z = F_z,static + k (z_u - z_s) + c (z_u' - z_s'), with the
+/* Passive suspension : F_z = F_z,static + k (z_u - z_s) + c (z_u' - z_s'), with the
  * wheel travel relative to the chassis z_u - z_s = L (sin a - sin a0) and its rate L cos(a) a'.
  * F_z,static is the static actuator force turned vertical at the mean arm angle a0; the total F_z
  * is turned back into an actuator force by the motion ratio at the current angle. No state.

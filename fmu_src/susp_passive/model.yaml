@@ -2,7 +2,7 @@ name: susp_passive
 description: >-
   Passive pendulum-arm suspension: per wheel a linear spring and damper in the quarter-vehicle
   vertical sense (wheel relative to chassis), plus the static preload, turned into the actuator
-  force through the arm's motion ratio (DESIGN.md §4).
+  force through the arm's motion ratio.
 sources: [model.c]
 variables:
   - {name: k_front,  type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_front", min: 0.0,

@@ -1,4 +1,4 @@
-/* Semi-active suspension (DESIGN.md §4, thesis §4.2.4, Eq. 31-32); the law is common/egh_law.h.
+/* Semi-active suspension (thesis §4.2.4, Eq. 31-32); the law is common/egh_law.h.
  *
  * Per wheel, vertical (quarter-vehicle) force pushing chassis and wheel apart:
  *     F_z = F_z,static + k (z_u - z_s) + c (zu' - zs'),

@@ -1,4 +1,4 @@
-# Semi-active pendulum-arm suspension (DESIGN.md §4, thesis §4.2.4): per wheel a passive spring (the
+# Semi-active pendulum-arm suspension (thesis §4.2.4): per wheel a passive spring (the
 # passive suspension's law with its static preload) in parallel with a variable damper whose damping
 # follows the EGH / L-EGH law of common/egh_law.h (thesis Eq. 31), through a first-order lag.
 # Same interface as susp_passive (act_force_*), plus the sensor inputs the law needs.
@@ -17,12 +17,12 @@ variables:
   - {name: k_rear,   type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_rear", min: 0.0,
      description: "Passive vertical spring rate, rear wheels"}
   - {name: c_min, type: Real, causality: parameter, unit: N.s/m, start: 1000.0, min: 0.0, max: 1.0e7,
-     description: "Lowest damping of the variable damper (DESIGN.md §4); model_setup refuses c_min > c_max"}
+     description: "Lowest damping of the variable damper; model_setup refuses c_min > c_max"}
   - {name: c_max, type: Real, causality: parameter, unit: N.s/m, start: 300000.0, min: 0.0, max: 1.0e7,
-     description: "Highest damping of the variable damper (DESIGN.md §4)"}
+     description: "Highest damping of the variable damper"}
   - {name: damping_time_constant, type: Real, causality: parameter, unit: s, start: 0.01,
      description: "First-order lag on the damping (thesis: 10 ms); 0 = none; model_setup refuses < 0"}
-  # ---- control law (common/egh_law.h; DESIGN.md §4). Gains per axle, vertical (quarter-vehicle) sense.
+  # ---- control law (common/egh_law.h; docs/controllers.md). Gains per axle, vertical (quarter-vehicle) sense.
   - {name: control_law, type: String, causality: parameter, start: EGH, allowed: [EGH, L-EGH],
      description: "EGH = extended ground-hook (thesis Eq. 14/27); L-EGH = levelled EGH (thesis Eq. 16/28, adds k_l)"}
   - {name: b_s_front,  type: Real, causality: parameter, unit: N.s/m, start: 37900.0, min: 0.0, max: 1.0e6,

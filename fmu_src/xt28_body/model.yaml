@@ -1,4 +1,4 @@
-# XT28 vehicle body, non-linear 12 DOF (DESIGN.md section 4): chassis (6 DOF, large rotations) and six
+# XT28 vehicle body, non-linear 12 DOF : chassis (6 DOF, large rotations) and six
 # pendulum-arm units (arm + wheel), numeric Newton-Euler/Kane assembly in body.c (see body.h).
 # Parameter order here = enum BodyParam in body.h (model.c maps them by name).
 name: xt28_body
