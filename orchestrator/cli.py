@@ -134,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
+    except KeyboardInterrupt:
+        print("interrupted (Ctrl-C): stopped; a result folder is written only when a run ends", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

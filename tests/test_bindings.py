@@ -155,3 +155,14 @@ def test_a_road_envelope_too_small_for_the_tire_exits_2(fmus, tmp_path):
     assert result.returncode == 2, result.stdout + result.stderr
     assert "envelope_radius" in result.stderr and "0.72486" in result.stderr
     assert not out.exists()
+
+
+def test_a_bound_value_the_target_refuses_names_its_source(fmus, tmp_path):
+    """A tire stiffness of NaN reaches the body through its binding first: exit code 2, the message
+    names the target and the source it is bound from, nothing written."""
+    out = tmp_path / "out"
+    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "components.tire.parameters.stiffness=.nan",
+                   "--out", str(out))
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "(bound from tire.stiffness)" in result.stderr and "NaN" in result.stderr
+    assert "Traceback" not in result.stderr and not out.exists()

@@ -89,9 +89,11 @@ static void write_wheel(ModelInstance *m, int w, const ContactState *s, const Co
     m->b[B_contact(w)] = f->contact;
 }
 
-/* The start time (s), for the check below: m->priv holds it from the set-up on. */
+/* What the set-up fixes, in m->priv from then on: the start time (s, for the check below) and the
+ * cams' weights. */
 typedef struct {
     double start_time;
+    double weight[CAMS];
 } EnvelopeData;
 
 /* Is the road's radius known?  Not when the input is not connected (the tire alone: the start value
@@ -114,26 +116,32 @@ static fmi2Status check_road_radius(ModelInstance *m) {
     return fmi2OK;
 }
 
-fmi2Status model_update(ModelInstance *m) {
+/* Every wheel's forces on the current inputs, its lateral deflection advanced by h (s; 0: held). */
+static fmi2Status update_wheels(ModelInstance *m, double h) {
     TireData t = tire_data(m);
     HeadingMemo memo = CONTACT_HEADING_ZERO;
-    double weight[CAMS];
-    cam_weights(m, weight);
+    const EnvelopeData *data = m->priv;
     if (check_road_radius(m) != fmi2OK) return fmi2Error;
     for (int w = 0; w < N_WHEELS; w++) {
-        ContactState s = wheel_state(m, w, weight, &memo);
+        ContactState s = wheel_state(m, w, data->weight, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
-        ContactForces f = contact_forces_at(&t, &k, m->r[R_lateral_deflection(w)]);
+        double y = m->r[R_lateral_deflection(w)];
+        if (h > 0.0) y = contact_lateral_after(&k, y, h);
+        ContactForces f = contact_forces_at(&t, &k, y);
+        m->r[R_lateral_deflection(w)] = y;
         write_wheel(m, w, &s, &f);
     }
     return fmi2OK;
 }
+
+fmi2Status model_update(ModelInstance *m) { return update_wheels(m, 0.0); }
 
 fmi2Status model_setup(ModelInstance *m) {
     double a = nominal_contact_half_length(m);
     EnvelopeData *data = m->priv ? m->priv : calloc(1, sizeof *data);
     if (!data) return model_error(m, "tire_envelope: out of memory");
     data->start_time = m->time;
+    cam_weights(m, data->weight);
     m->priv = data;
     for (int w = 0; w < N_WHEELS; w++) {
         m->r[R_lateral_deflection(w)] = 0.0;
@@ -143,22 +151,7 @@ fmi2Status model_setup(ModelInstance *m) {
     return model_update(m);
 }
 
-fmi2Status model_step(ModelInstance *m, double h) {
-    TireData t = tire_data(m);
-    HeadingMemo memo = CONTACT_HEADING_ZERO;
-    double weight[CAMS];
-    cam_weights(m, weight);
-    if (check_road_radius(m) != fmi2OK) return fmi2Error;
-    for (int w = 0; w < N_WHEELS; w++) {
-        ContactState s = wheel_state(m, w, weight, &memo);
-        ContactKinematics k = contact_kinematics(&t, &s);
-        double y = contact_lateral_after(&k, m->r[R_lateral_deflection(w)], h);
-        ContactForces f = contact_forces_at(&t, &k, y);
-        m->r[R_lateral_deflection(w)] = y;
-        write_wheel(m, w, &s, &f);
-    }
-    return fmi2OK;
-}
+fmi2Status model_step(ModelInstance *m, double h) { return update_wheels(m, h); }
 
 void model_cleanup(ModelInstance *m) {
     free(m->priv);

@@ -36,37 +36,31 @@ static void write_wheel(ModelInstance *m, int w, const ContactForces *f) {
     m->b[B_contact(w)] = f->contact;
 }
 
-fmi2Status model_update(ModelInstance *m) {
+/* Every wheel's forces on the current inputs, its lateral deflection advanced by h (s; 0: held).
+ * Inputs are held over a step: the deflection advances under them, and the outputs at the step's end
+ * use the same kinematics. */
+static fmi2Status update_wheels(ModelInstance *m, double h) {
     TireData t = tire_data(m);
     HeadingMemo memo = CONTACT_HEADING_ZERO;
     for (int w = 0; w < N_WHEELS; w++) {
         ContactState s = wheel_state(m, w, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
-        ContactForces f = contact_forces_at(&t, &k, m->r[R_lateral_deflection(w)]);
-        write_wheel(m, w, &f);
-    }
-    return fmi2OK;
-}
-
-fmi2Status model_setup(ModelInstance *m) {
-    for (int w = 0; w < N_WHEELS; w++) m->r[R_lateral_deflection(w)] = 0.0;
-    return model_update(m);
-}
-
-/* Inputs are held over the step: the lateral deflection advances under them, and the outputs at
- * the step's end use the same kinematics. */
-fmi2Status model_step(ModelInstance *m, double h) {
-    TireData t = tire_data(m);
-    HeadingMemo memo = CONTACT_HEADING_ZERO;
-    for (int w = 0; w < N_WHEELS; w++) {
-        ContactState s = wheel_state(m, w, &memo);
-        ContactKinematics k = contact_kinematics(&t, &s);
-        double y = contact_lateral_after(&k, m->r[R_lateral_deflection(w)], h);
+        double y = m->r[R_lateral_deflection(w)];
+        if (h > 0.0) y = contact_lateral_after(&k, y, h);
         ContactForces f = contact_forces_at(&t, &k, y);
         m->r[R_lateral_deflection(w)] = y;
         write_wheel(m, w, &f);
     }
     return fmi2OK;
 }
+
+fmi2Status model_update(ModelInstance *m) { return update_wheels(m, 0.0); }
+
+fmi2Status model_setup(ModelInstance *m) {
+    for (int w = 0; w < N_WHEELS; w++) m->r[R_lateral_deflection(w)] = 0.0;
+    return model_update(m);
+}
+
+fmi2Status model_step(ModelInstance *m, double h) { return update_wheels(m, h); }
 
 void model_cleanup(ModelInstance *m) { (void)m; }
