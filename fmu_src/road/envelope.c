@@ -166,18 +166,12 @@ static int build_integral(RoadEnvelope *e)
         e->fine_z[side] = z;
         e->integral[side] = integral;
         if (!z || !integral) return 0;
-        const double *heights = road_grid_heights(e->profile, side);
         road_envelope_at(e, side, e->x0, &z[0], &slope);
         integral[0] = 0.0;
         for (size_t i = 1; i < e->fine_n; i++) {
             double x = e->x0 + (double)i * e->fine_dx, mid;
-            size_t cell = (i - 1) / (size_t)per_cell;
-            if (e->level_end[side][cell] != NOT_LEVEL) { /* Z is the cell's height: no search */
-                z[i] = mid = heights[cell];
-            } else {
-                road_envelope_at(e, side, x - 0.5 * e->fine_dx, &mid, &slope);
-                road_envelope_at(e, side, x, &z[i], &slope);
-            }
+            road_envelope_at(e, side, x - 0.5 * e->fine_dx, &mid, &slope);
+            road_envelope_at(e, side, x, &z[i], &slope);
             integral[i] = integral[i - 1] + e->fine_dx / 6.0 * (z[i - 1] + 4.0 * mid + z[i]);
         }
     }
@@ -249,8 +243,7 @@ void road_envelope_at(const RoadEnvelope *e, int side, double X, double *z, doub
         size_t j = (size_t)s, a = e->contact[side][j], b = e->contact[side][j + 1];
         size_t first = a < b ? a : b, last = (a > b ? a : b) + 1;
         Contact none = {-HUGE_VAL, 0.0, 0};
-        if (first <= j && last >= j + 1 && level(heights, first, last, e->n)) {
-            /* every candidate, the segment under X among them, at one height: the disc rests on it */
+        if (e->level_end[side][j] != NOT_LEVEL) { /* the disc rests on the level cell under it */
             *z = heights[j];
             *dzdx = 0.0;
             return;

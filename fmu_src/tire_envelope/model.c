@@ -103,7 +103,7 @@ static int road_radius_known(const ModelInstance *m) {
     const EnvelopeData *data = m->priv;
     double road = m->r[R_road_cam_radius];
     if (road < 0.0) return 0;
-    return m->mode == MODE_INITIALIZATION || !data || m->time > data->start_time || road > 0.0;
+    return m->mode == MODE_INITIALIZATION || m->time > data->start_time || road > 0.0;
 }
 
 static fmi2Status check_road_radius(ModelInstance *m) {

@@ -16,7 +16,7 @@ from fmpy.fmi2 import FMU2Slave
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.fmu.callbacks import MessageLog
 from orchestrator.system import System
-from orchestrator.system.bindings import expand_overrides, root_source
+from orchestrator.system.bindings import bound_source, expand_overrides
 
 
 @dataclass
@@ -125,10 +125,8 @@ class LoadedSystem:
             else:
                 slave.setString(vr, [str(value)])
         except Exception:
-            origin = ""
-            if (component.name, name) in self.system.bindings:
-                source = root_source(self.system.bindings, (component.name, name))
-                origin = f" (bound from {source[0]}.{source[1]})"
+            source = bound_source(self.system.bindings, (component.name, name))
+            origin = f" (bound from {source[0]}.{source[1]})" if source else ""
             raise InputError(f"{component.name}.{name} = {value!r}{origin} refused by {component.fmu.path.name}: "
                              f"{self.logs[k].last_error()}") from None
 

@@ -23,7 +23,7 @@ from orchestrator.master import Simulator
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
 from orchestrator.paths import configs_dir
 from orchestrator.system import System, build_system
-from orchestrator.system.bindings import root_source
+from orchestrator.system.bindings import bound_source
 
 LEFT, RIGHT = ("fl", "ml", "rl"), ("fr", "mr", "rr")
 
@@ -84,8 +84,8 @@ def check_parameter_target(where: str, target: str, system: System) -> None:
         names = [v.name for v in variables.values() if v.causality == "parameter"]
         raise InputError(f"{where} '{target}': {component} has no parameter '{parameter}'"
                          f"{did_you_mean(parameter, names)}")
-    if (component, parameter) in system.bindings:
-        source = root_source(system.bindings, (component, parameter))
+    source = bound_source(system.bindings, (component, parameter))
+    if source:
         raise InputError(f"{where} '{target}': {target} is bound to {source[0]}.{source[1]} in the base run's "
                          f"bindings; vary {source[0]}.{source[1]} and {target} follows")
 

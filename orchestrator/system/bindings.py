@@ -101,12 +101,17 @@ def bound_values(bindings: dict[Key, Key], components: dict[str, Any]) -> dict[K
     return values
 
 
+def bound_source(bindings: dict[Key, Key], key: Key) -> Key | None:
+    """The parameter `key` finally takes its value from, or None if it is not bound."""
+    return root_source(bindings, key) if key in bindings else None
+
+
 def expand_overrides(bindings: dict[Key, Key], overrides: dict[Key, Any]) -> dict[Key, Any]:
     """`overrides` plus the bound targets of every overridden source (an optimizer's design); an
     override of a target itself is refused."""
     for key in overrides:
-        if key in bindings:
-            source = root_source(bindings, key)
+        source = bound_source(bindings, key)
+        if source:
             raise InputError(f"{key[0]}.{key[1]} is bound to {source[0]}.{source[1]} (bindings:); "
                              f"set {source[0]}.{source[1]} instead, and {key[0]}.{key[1]} follows "
                              f"(or unbind it: bindings.{key[0]}.{key[1]}=null)")
