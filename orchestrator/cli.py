@@ -12,6 +12,7 @@ Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -84,6 +85,7 @@ def _add_set(parser: argparse.ArgumentParser, help_text: str) -> None:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description="Forestry-machine suspension co-simulation")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    p.add_argument("--debug", action="store_true", help="show the Python traceback of an unexpected error")
     sub = p.add_subparsers(dest="command", required=True)
 
     build = sub.add_parser("build", help="compile the FMUs of fmu_src/ into fmus/")
@@ -135,8 +137,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt:
-        print("interrupted (Ctrl-C): stopped; a result folder is written only when a run ends", file=sys.stderr)
+        print("interrupted (Ctrl-C): stopped", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `cosim ... | head`: the reader left; nothing more to print
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as e:  # a fault of ours, not of the input: one line unless asked for more
+        if args.debug:
+            raise
+        print(f"error: internal error in cosim {args.command}: {type(e).__name__}: {e} "
+              "(rerun with 'cosim --debug ...' for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -151,18 +151,17 @@ def test_a_road_envelope_too_small_for_the_tire_exits_2(fmus, tmp_path):
     out = tmp_path / "out"
     result = cosim("run", str(RUNS / "passive_track.yaml"), "--set", "bindings.road.envelope_radius=null",
                    "--set", "components.road.parameters.envelope_radius=0.3", "--set", "experiment.stop=0.1",
+                   "--set", "metrics.enabled=false",
                    "--out", str(out))
     assert result.returncode == 2, result.stdout + result.stderr
     assert "envelope_radius" in result.stderr and "0.72486" in result.stderr
     assert not out.exists()
 
 
-def test_a_bound_value_the_target_refuses_names_its_source(fmus, tmp_path):
-    """A tire stiffness of NaN reaches the body through its binding first: exit code 2, the message
-    names the target and the source it is bound from, nothing written."""
-    out = tmp_path / "out"
-    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "components.tire.parameters.stiffness=.nan",
-                   "--out", str(out))
-    assert result.returncode == 2, result.stdout + result.stderr
-    assert "(bound from tire.stiffness)" in result.stderr and "NaN" in result.stderr
-    assert "Traceback" not in result.stderr and not out.exists()
+def test_a_bound_value_the_target_refuses_names_its_source(fmus):
+    """A design value (as the optimizer passes one) of NaN for the tire stiffness reaches the body
+    through its binding first: an InputError naming the target and the source it is bound from. A
+    config cannot write NaN at all (test_bad_input)."""
+    with Simulator(prepare(RUNS / "static_flat.yaml", ["experiment.stop=0.1"]).system) as simulator:
+        with pytest.raises(InputError, match=r"\(bound from tire\.stiffness\).*NaN"):
+            simulator.run(parameters={("tire", "stiffness"): float("nan")})

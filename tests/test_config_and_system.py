@@ -238,7 +238,7 @@ def test_cosim_run_writes_the_result_folder(tmp_path, fmus):
     result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=0.5",
                    "--set", "metrics.enabled=false", "--out", str(out))
     assert result.returncode == 0, result.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "run.json", "timeseries.parquet"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-result", "config.yaml", "run.json", "timeseries.parquet"]
     import json
 
     import pandas as pd
@@ -303,7 +303,7 @@ def test_existing_result_folder_is_not_overwritten_without_force(tmp_path, fmus)
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
-    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=0.1", "--out", str(out))
+    result = cosim("run", str(RUNS / "static_flat.yaml"), "--set", "experiment.stop=3", "--out", str(out))
     assert result.returncode == 2 and "not empty" in result.stderr
     assert (out / "keep.txt").read_text() == "mine"
 

@@ -207,7 +207,7 @@ def test_a_failed_set_up_exits_2_without_crashing(fmus, tmp_path):
     (pythonfmu 0.7.0 frees objects it still uses after an exception; the slave pins them, else this
     exits with a segfault)."""
     cli = subprocess.run([sys.executable, "-m", "orchestrator", "run", str(PY_RUN), "--set", "experiment.stop=0.01",
-                          "--set", "components.susp.parameters.force_time_constant=-1", "--out", str(tmp_path / "out")],
+                          "--set", "metrics.enabled=false", "--set", "components.susp.parameters.force_time_constant=-1", "--out", str(tmp_path / "out")],
                          capture_output=True, text=True, timeout=60)
     assert cli.returncode == 2, cli.stderr + cli.stdout
     assert "susp" in cli.stdout + cli.stderr and "force_time_constant" in cli.stdout + cli.stderr

@@ -62,12 +62,24 @@ def test_metrics_command_recomputes_without_simulating(iso_run, tmp_path):
     assert recomputed["a8"] > 0
 
 
-def test_a_metric_that_cannot_be_computed_is_an_error_not_a_zero(tmp_path, fmus):
+def test_a_run_too_short_for_its_metrics_is_refused_before_it_starts(tmp_path, fmus):
+    """The ISO weightings need 2.59 s of record: a 1 s run with metrics is bad input, nothing written."""
     out = tmp_path / "short"
     result = cosim("run", str(RUNS / "passive_iso_f.yaml"), "--set", "experiment.stop=1", "--out", str(out))
     assert result.returncode == 2
-    assert "too short" in result.stdout
-    assert "error" in json.loads((out / "metrics.json").read_text())
+    assert "experiment.stop" in result.stderr and "2.59 s" in result.stderr and "metrics.enabled=false" in result.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_a_still_seat_has_no_crest_factor_and_the_run_succeeds(tmp_path, fmus):
+    """configs/runs/static_flat.yaml: a machine at rest has an all-zero weighted seat signal on some
+    axis, whose crest factor (peak/rms) is 0/0: null in metrics.json with the reason, exit code 0."""
+    out = tmp_path / "still"
+    result = cosim("run", str(RUNS / "static_flat.yaml"), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["undefined"] and all(metrics[key] is None for key in metrics["undefined"])
+    assert all("crest factor" in reason for reason in metrics["undefined"].values())
 
 
 def test_metrics_signals_must_exist(tmp_path, fmus):

@@ -40,23 +40,62 @@ class LoadedConfig:
         return str(self.path)
 
 
+# A configuration is a few kB; these bounds stop a device, a huge file or a YAML alias bomb (a few
+# hundred bytes that expand to billions of nodes) before they cost memory or time.
+MAX_CONFIG_BYTES = 16 * 2**20
+MAX_CONFIG_NODES = 1_000_000
+
+
 def read_yaml_mapping(path: Path, what: str = "configuration file") -> dict[str, Any]:
     """A YAML file whose top level is a mapping (an empty file is {}); InputError naming the file."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: {what} not found") from None
+        if not path.is_file():
+            raise InputError(f"{path}: {what} not found" if not path.exists() else
+                             f"{path}: not a regular file; expected a YAML {what}")
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            raise InputError(f"{path}: {path.stat().st_size / 2**20:.0f} MiB; a {what} is at most "
+                             f"{MAX_CONFIG_BYTES // 2**20} MiB")
+        raw = path.read_bytes()
     except OSError as e:
         raise InputError(f"{path}: cannot read ({e.strerror})") from None
     try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text (byte {e.start} is {raw[e.start:e.start + 1]!r}); "
+                         f"expected a YAML {what}") from None
+    return yaml_mapping(text, str(path))
+
+
+def yaml_mapping(text: str, name: str) -> dict[str, Any]:
+    """`text` parsed as YAML whose top level is a mapping, its expanded size bounded; `name` says
+    where it came from in errors."""
+    try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
-        raise InputError(f"{path}: not valid YAML: {e}") from None
+        raise InputError(f"{name}: not valid YAML: {e}") from None
+    bound_size(data, name)
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping at the top level, found {type(data).__name__}")
+        raise InputError(f"{name}: expected a mapping at the top level, found {type(data).__name__}")
     return data
+
+
+def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
+    """InputError when `data`, with every YAML alias expanded, holds more than `limit` nodes (the walk
+    stops at the limit, so a bomb costs no more than that)."""
+    count, stack = 0, [data]
+    while stack:
+        node = stack.pop()
+        count += 1
+        if count > limit:
+            raise InputError(f"{name}: expands to more than {limit:,} values (YAML aliases repeated "
+                             "inside each other?); a configuration is far smaller")
+        if isinstance(node, dict):
+            stack.extend(node.keys())
+            stack.extend(node.values())
+        elif isinstance(node, list):
+            stack.extend(node)
 
 
 def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
@@ -161,6 +200,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         value = yaml.safe_load(raw) if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
+    bound_size(value, f"--set {key}")
     if isinstance(value, str) and _NUMBER.match(value):  # YAML 1.1 reads 4e5 as text; a user means 400000
         value = float(value)
     return keys, value

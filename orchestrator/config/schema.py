@@ -6,22 +6,19 @@ with the nearest valid key suggested for a misspelt one.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.config.validation import error_origin, validated
+from orchestrator.config.validation import Strict, error_origin, validated
 from orchestrator.errors import InputError
 
 ParameterValue = float | int | bool | str
 WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
 _SIGNAL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z0-9_*?\[\]()]+$")
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
 
 class Component(Strict):
@@ -61,8 +58,18 @@ class Experiment(Strict):
     def _step_fits(self) -> "Experiment":
         if self.stop <= self.start:
             raise ValueError(f"stop {self.stop} must be after start {self.start}")
-        if self.step > self.stop - self.start:
-            raise ValueError(f"step {self.step} is larger than the simulated time {self.stop - self.start}")
+        span = self.stop - self.start
+        if self.step > span:
+            raise ValueError(f"step {self.step} is larger than the simulated time {span}")
+        steps = span / self.step
+        if not self.cross_check and abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            whole = max(1, math.floor(steps))
+            raise ValueError(f"stop - start = {span:g} s is {steps:.6g} steps of {self.step:g} s, not a whole "
+                             f"number; expected e.g. stop {self.start + whole * self.step:g} or "
+                             f"{self.start + (whole + 1) * self.step:g}, or a step that divides {span:g} s")
+        for signal, (low, high) in self.limits.items():
+            if not low < high:
+                raise ValueError(f"limits.{signal}: [{low:g}, {high:g}]; expected [low, high] with low < high")
         return self
 
 

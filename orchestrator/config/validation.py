@@ -12,12 +12,19 @@ import types
 import typing
 from typing import Any, Callable, TypeVar
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.errors import InputError, did_you_mean
 
 Model = TypeVar("Model", bound=BaseModel)
+
+
+class Strict(BaseModel):
+    """Base of every user-written config model: unknown keys are errors, and so is a NaN or an
+    infinity where a number is expected (a limit of [.nan, .nan] must not switch a check off)."""
+
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 def _model_in(annotation: Any) -> Any:
@@ -56,10 +63,15 @@ def model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     return current if isinstance(current, type) and issubclass(current, BaseModel) else None
 
 
+_UNION_TAGS = ("float", "int", "bool", "str")
+
+
 def explain(error: dict, model: type[BaseModel], where: str | None = None) -> str:
     """`KEY.PATH: message` for one pydantic error dict of a `model.model_validate` call. `where`
     replaces the dotted path (a caller may name a table row instead of its index)."""
     loc = tuple(error["loc"])
+    if loc and loc[-1] in _UNION_TAGS:  # pydantic names the member of a union it tried: not a key
+        loc = loc[:-1]
     where = where or ".".join(str(p) for p in loc) or "top level"
     kind = error["type"]
     if kind == "extra_forbidden":

@@ -32,7 +32,7 @@ class Simulator:
         """One run from the start time to the stop time; `parameters` override the configured ones."""
         buffer = self.loaded.initialize(parameters)
         if master == "reference":
-            return run_reference(self.loaded, buffer)
+            return run_reference(self.loaded, buffer, progress=progress)
         if master != "native":
             raise ValueError(f"master must be 'native' or 'reference', not {master!r}")
         if self._native is None:

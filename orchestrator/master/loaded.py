@@ -192,6 +192,8 @@ class LoadedSystem:
         relative tolerance (so a machine that starts in equilibrium starts with consistent inputs)."""
         experiment = self.system.config.experiment
         self._read_outputs(buffer)
+        if experiment.init_iterations == 0:  # asked for no settling: the outputs as the FMUs start
+            return
         for iteration in range(experiment.init_iterations):
             before = buffer.copy()
             for k in self.system.order:

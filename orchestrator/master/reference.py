@@ -7,6 +7,7 @@ time; it is slow (several microseconds per call) and exists to be obviously righ
 from __future__ import annotations
 
 import time as clock
+from typing import Callable
 
 import numpy as np
 
@@ -14,8 +15,10 @@ from orchestrator.master.loaded import LoadedSystem, steps_of
 from orchestrator.master.result import RunResult, failure_reason
 
 
-def run_reference(loaded: LoadedSystem, buffer: np.ndarray) -> RunResult:
-    """Step an initialized system from `buffer` (its outputs at the start time) to the stop time."""
+def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[int, int], bool] | None = None,
+                  progress_every: int = 1000) -> RunResult:
+    """Step an initialized system from `buffer` (its outputs at the start time) to the stop time;
+    `progress(step, total)` every `progress_every` steps, the run cancelled when it returns True."""
     system, layout = loaded.system, loaded.layout
     experiment = system.config.experiment
     n_steps, accumulate = steps_of(experiment)
@@ -72,6 +75,13 @@ def run_reference(loaded: LoadedSystem, buffer: np.ndarray) -> RunResult:
         if (step + 1) % decimation == 0 or failure:
             rows.append(buffer[record_slots].copy())
             times.append(t)
+        if not failure and progress and (step + 1) % progress_every == 0 and progress(step + 1, n_steps):
+            result.status, result.failure_time = "cancelled", t
+            result.reason = failure_reason(4, None, None, t)
+            if times[-1] != t:
+                rows.append(buffer[record_slots].copy())
+                times.append(t)
+            break
         if failure:
             kind, slot = failure
             detail = ""

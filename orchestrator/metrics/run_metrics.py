@@ -11,7 +11,7 @@ import pandas as pd
 from orchestrator.config.schema import MetricsConfig
 from orchestrator.errors import InputError
 from orchestrator.metrics.directive import directive_2002_44
-from orchestrator.metrics.seat import seat_metrics
+from orchestrator.metrics.seat import minimum_duration, seat_metrics
 from orchestrator.metrics.tire_loads import tire_load_rms
 
 SUMMARY_KEYS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum")
@@ -28,6 +28,24 @@ def _matching(frame: pd.DataFrame, pattern: str, key: str) -> list[str]:
     if not names:
         raise InputError(f"metrics.{key}: '{pattern}' matches no signal of the time series")
     return names
+
+
+def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[str], where: str) -> None:
+    """InputError before a run whose metrics could not be computed: `duration` (s) too short, or a
+    metric's signal not among the `recorded` ones; `where` names the file and key of the run's length."""
+    if not criteria.enabled:
+        return
+    frame = pd.DataFrame(columns=recorded)
+    for axis in "xyz":
+        _column(frame, getattr(criteria.seat, axis), f"seat.{axis}")
+    _matching(frame, criteria.tire_forces, "tire_forces")
+    if criteria.tire_static is not None:
+        _matching(frame, criteria.tire_static, "tire_static")
+    needed = minimum_duration() + criteria.skip
+    if duration < needed - 1e-9:
+        raise InputError(f"{where}: the run lasts {duration:g} s; its metrics need at least {needed:.3g} s "
+                         f"(metrics.skip {criteria.skip:g} s + the ISO 2631-1 weightings' settling time and the "
+                         "1 s running rms). Lengthen the run, or set metrics.enabled=false")
 
 
 def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:

@@ -18,7 +18,8 @@ def seat_metrics(
 ) -> dict[str, float]:
     """Seat accelerations ax, ay, az in m/s² sampled at `fs` Hz → a dict of floats:
 
-    a_wx a_wy a_wz [m/s²], a_v [m/s²], vdv_x vdv_y vdv_z [m/s^1.75], crest_x crest_y crest_z [-],
+    a_wx a_wy a_wz [m/s²], a_v [m/s²], vdv_x vdv_y vdv_z [m/s^1.75], crest_x crest_y crest_z [-] (None where
+    the weighted signal is all zero, with the reason under "undefined"),
     mtvv_x mtvv_y mtvv_z [m/s², running rms over `tau` s], a8 [m/s²], vdv_8h [m/s^1.75], duration [s].
 
     `exposure`: daily exposure time in s; None means the run stands for a full 8-hour day, so
@@ -35,23 +36,35 @@ def seat_metrics(
         raise MetricError(f"ax, ay, az: mismatched lengths; expected equal sample counts, got {lengths}")
     n = lengths["ax"]
     duration = n / fs
-    needed = max([tau] + [settling_time(w) for _, w in SEAT_AXES])
+    needed = minimum_duration(tau)
     if duration < needed:
         raise MetricError(
             f"ax, ay, az: {duration:.6g} s long, too short; expected at least {needed:.3g} s "
             f"(tau = {tau:g} s and the filters' settling time)"
         )
 
-    result: dict[str, float] = {}
+    result: dict = {}
+    undefined: dict[str, str] = {}
     for axis, name in SEAT_AXES:
         aw = weight(signals[axis], fs, name)
         result[f"a_w{axis}"] = rms(aw)
         result[f"vdv_{axis}"] = vdv(aw, fs)
-        result[f"crest_{axis}"] = crest_factor(aw)
+        try:
+            result[f"crest_{axis}"] = crest_factor(aw)
+        except MetricError as e:  # a still seat: peak/rms is 0/0, a fact of the run, not a failure
+            result[f"crest_{axis}"] = None
+            undefined[f"crest_{axis}"] = str(e)
         result[f"mtvv_{axis}"] = mtvv(aw, fs, tau)
     aw_axes = [result[f"a_w{axis}"] for axis in "xyz"]
     result["a_v"] = total_value(*aw_axes, k=HEALTH_K)
     result["a8"] = a8(aw_axes, exposure)
     result["vdv_8h"] = vdv_8h([result[f"vdv_{axis}"] for axis in "xyz"], duration, exposure=exposure)
     result["duration"] = duration
+    if undefined:
+        result["undefined"] = undefined
     return result
+
+
+def minimum_duration(tau: float = 1.0) -> float:
+    """Shortest record, in s, the seat metrics can be computed from (τ and the weightings' settling)."""
+    return max([tau] + [settling_time(w) for _, w in SEAT_AXES])

@@ -24,10 +24,11 @@ from pymoo.core.evaluator import Evaluator
 from pymoo.core.problem import Problem
 from pymoo.problems.static import StaticProblem
 
+from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.errors import InputError
 from orchestrator.optimize.archive import Archive
 from orchestrator.optimize.evaluation import build_base_system, check_design_targets
-from orchestrator.optimize.executors import DaskExecutor, LocalExecutor
+from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
 from orchestrator.optimize.front import automatic_reference, feasible_front, hypervolume
 from orchestrator.optimize.outputs import write_outputs, write_text_atomic
 from orchestrator.optimize.spec import OptimizeConfig, config_hash, read_optimize_config
@@ -120,7 +121,7 @@ class ProgressLine:
 def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> State | None:
     if resume:
         checkpoint = out / CHECKPOINT
-        saved = yaml.safe_load((out / "config.yaml").read_text()) if (out / "config.yaml").is_file() else {}
+        saved = read_yaml_mapping(out / "config.yaml", "saved configuration") if (out / "config.yaml").is_file() else {}
         if not checkpoint.is_file():
             if saved and saved == resolved:  # stopped during generation 1: start over (same seed, same
                 return None                  # population); the archive supplies what had finished
@@ -141,6 +142,7 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
                      workers: int | None = None, scheduler: str | None = None, resume: bool = False,
                      stream: TextIO = sys.stdout) -> int:
     """The whole command: returns the exit code."""
+    check_executor_args(workers, scheduler)
     config, loaded = read_optimize_config(config_path, overrides)
     base_data = None
     if config.base:

@@ -10,11 +10,13 @@ from __future__ import annotations
 import hashlib
 import multiprocessing as mp
 import os
+import re
 import signal
 import socket
+import sys
 import time
 from multiprocessing.connection import Connection, wait
-from typing import Any, Callable
+from typing import Any, Callable, TextIO
 
 import numpy as np
 
@@ -208,6 +210,29 @@ def _dask_evaluate(config_json: str, x: list[float]) -> dict[str, Any]:
     except ValueError:
         pass
     return record
+
+
+_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
+MAX_LOCAL_WORKERS = 512
+
+
+def check_executor_args(workers: int | None, scheduler: str | None, stream: TextIO = sys.stderr) -> None:
+    """InputError for a worker count below 1 or a scheduler that is not PROTOCOL://HOST:PORT; a warning
+    on `stream` when the scheduler is reached unencrypted off this machine (anyone who can reach an
+    unauthenticated Dask scheduler can run code on its workers)."""
+    if workers is not None and not 1 <= workers <= MAX_LOCAL_WORKERS:
+        raise InputError(f"--workers {workers}: expected a number of worker processes from 1 to {MAX_LOCAL_WORKERS}")
+    if scheduler is None:
+        return
+    match = _ADDRESS.match(scheduler)
+    if not match or not 0 < int(match.group(3)) < 65536:
+        raise InputError(f"--scheduler {scheduler}: expected a Dask scheduler address tcp://HOST:PORT "
+                         "(or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786")
+    host = match.group(2).strip("[]")
+    if match.group(1) == "tcp" and host not in ("127.0.0.1", "localhost", "::1") and not host.startswith("127."):
+        print(f"warning: --scheduler {scheduler} is neither on this machine nor TLS: an unauthenticated Dask "
+              "cluster runs code for anyone who reaches it; on a network use Dask's TLS security (README)",
+              file=stream)
 
 
 class DaskExecutor:

@@ -21,10 +21,10 @@ import json
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.config.validation import error_origin, validated
+from orchestrator.config.validation import Strict, error_origin, validated
 from orchestrator.errors import InputError, did_you_mean
 
 # Metrics an objective or constraint may name (metrics.json of `cosim run`, plus the slope test).
@@ -32,10 +32,6 @@ SEAT_METRICS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8
                 "crest_x", "crest_y", "crest_z", "mtvv_x", "mtvv_y", "mtvv_z")
 RUN_METRICS = SEAT_METRICS + ("tire_force_rms_sum",)
 SLOPE_METRICS = ("slope_load_transfer", "slope_roll")
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
 
 
 class Variable(Strict):

@@ -23,8 +23,9 @@ from orchestrator.config.loader import load_config
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RunResult, Simulator
-from orchestrator.metrics.run_metrics import evaluate, metric_lines
+from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.provenance import git_revision, host, versions
+from orchestrator.study.interrupt import InterruptFlag
 from orchestrator.study.result_folder import ResultFolder
 from orchestrator.system import System, build_system
 
@@ -125,50 +126,73 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
                   master: str = "native", stream: TextIO = sys.stdout) -> int:
     """Run and write DIR/{timeseries.parquet, config.yaml, run.json}; return the exit code."""
     prepared = prepare(config_path, overrides)
+    experiment = prepared.config.experiment
+    check_before_run(experiment.stop - experiment.start, prepared.config.metrics,
+                     [s.name for s in prepared.system.recorded],
+                     f"{prepared.loaded.origin(('experiment', 'stop'))}: experiment.stop")
     out = out or Path("results") / Path(config_path).stem
-    folder = ResultFolder(out, overwrite=force)
-    started = time.perf_counter()
-    bar = ProgressBar(sys.stderr, Path(config_path).stem) if sys.stderr.isatty() else None
-    with Simulator(prepared.system) as simulator:
-        try:
-            result = simulator.run(master=master, progress=bar)
-        except SimulationError as e:  # failed before the first step: no time series to keep
-            result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
-                               values=np.empty((0, len(prepared.system.recorded))), status="failed",
-                               reason=str(e), failure_time=prepared.config.experiment.start)
-    if bar:
-        bar.close()
-    wall = time.perf_counter() - started
-    frame = result.frame()
-    metrics, metrics_error = None, None
-    enabled = prepared.config.metrics.enabled
-    if not enabled:
-        metrics_error = "not computed (metrics.enabled is false)"
-    elif result.ok:
-        try:
-            metrics = evaluate(frame, prepared.config.metrics)
-        except InputError as e:  # MetricError too: a criterion that cannot be computed on this run
-            metrics_error = f"cannot compute the metrics: {e}"
-    else:
-        metrics_error = f"not computed: the simulation failed ({result.reason})"
-    record = run_record(prepared, result, wall, master)
-    record["metrics_error"] = metrics_error
-    with folder:
+    with ResultFolder(out, overwrite=force) as folder:
+        result, wall = _simulate(prepared, master)
+        frame = result.frame()
+        metrics, metrics_error = _metrics(prepared, result, frame)
+        record = run_record(prepared, result, wall, master)
+        record["metrics_error"] = metrics_error
         frame.to_parquet(folder.file("timeseries.parquet"), index=False)
         folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
         folder.write_json("run.json", record)
-        if enabled:
+        if prepared.config.metrics.enabled:
             folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
     for line in summary(Path(config_path).stem, result, wall):
         print(line, file=stream)
     for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
         print(line, file=stream)
-    written = "timeseries.parquet, metrics.json, config.yaml, run.json" if enabled else \
+    written = "timeseries.parquet, metrics.json, config.yaml, run.json" if prepared.config.metrics.enabled else \
         "timeseries.parquet, config.yaml, run.json"
-    print(f"  written: {out}/ ({written})", file=stream)
+    print(f"  written: {folder.published if folder.moved else out}/ ({written})", file=stream)
+    if folder.moved:
+        print(f"error: --out {out} was taken while this run simulated (another run, or files put there); "
+              f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
+        return 1
+    if result.status == "interrupted":
+        print(f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s: the series up to then is written",
+              file=sys.stderr)
+        return 130
     if not result.ok:
         return 1
-    return 0 if metrics is not None or not enabled else 2
+    return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
+
+
+def _simulate(prepared: PreparedRun, master: str) -> tuple[RunResult, float]:
+    """The run's result and its wall time, s. Ctrl-C stops it within a progress interval and keeps the
+    series so far (status 'interrupted'); an FMU that fails before the first step is a failed run."""
+    started = time.perf_counter()
+    bar = ProgressBar(sys.stderr, prepared.source.stem) if sys.stderr.isatty() else None
+    with InterruptFlag() as interrupt, Simulator(prepared.system) as simulator:
+        def progress(step: int, total: int) -> bool:
+            return interrupt.requested or bool(bar and bar(step, total))
+        try:
+            result = simulator.run(master=master, progress=progress)
+        except SimulationError as e:  # failed before the first step: no time series to keep
+            result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
+                               values=np.empty((0, len(prepared.system.recorded))), status="failed",
+                               reason=str(e), failure_time=prepared.config.experiment.start)
+        if interrupt.requested and result.status == "cancelled":
+            result.status, result.reason = "interrupted", f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s"
+    if bar:
+        bar.close()
+    return result, time.perf_counter() - started
+
+
+def _metrics(prepared: PreparedRun, result: RunResult, frame: pd.DataFrame) -> tuple[dict | None, str | None]:
+    """The run's metrics, or None and why they were not computed."""
+    if not prepared.config.metrics.enabled:
+        return None, "not computed (metrics.enabled is false)"
+    if not result.ok:
+        return None, f"not computed: the simulation did not finish ({result.reason})"
+    try:
+        return evaluate(frame, prepared.config.metrics), None
+    except InputError as e:  # MetricError too: a criterion that cannot be computed on this run
+        return None, f"cannot compute the metrics: {e}"
 
 
 def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO = sys.stdout) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fnmatch
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -249,6 +250,29 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
     return list(chosen.values())
 
 
+def _physical_memory() -> int:
+    """Bytes of RAM of this machine (a generous guess where the OS does not say)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 16 * 2**30
+
+
+def _check_record_fits(config: RunConfig, loaded: LoadedConfig, n_signals: int) -> None:
+    """InputError naming experiment.stop when the recorded series (held about three times over: the
+    loop's buffer, the result, the table written) would not fit in half this machine's memory."""
+    experiment = config.experiment
+    rows = (experiment.stop - experiment.start) / experiment.step / config.record.decimation + 2
+    needed = 3 * 8 * rows * (n_signals + 1)
+    available = _physical_memory() / 2
+    if needed > available:
+        raise InputError(
+            f"{_origin(loaded, 'experiment', 'stop')} = {experiment.stop:g} s at step "
+            f"{experiment.step:g} s records {rows:.3g} samples of {n_signals + 1} signals, about "
+            f"{needed / 2**30:.3g} GiB; this machine has {2 * available / 2**30:.0f} GiB. Shorten the run, raise "
+            f"record.decimation or record fewer signals (record.signals)")
+
+
 def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
     """Unpack the FMUs, check parameters, connections and recorded signals, derive the order."""
     components = _components(config, loaded)
@@ -256,4 +280,5 @@ def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
     links = _links(config, loaded, components)
     order = feedthrough_order(components, links)
     recorded = _recorded(config, loaded, components)
+    _check_record_fits(config, loaded, len(recorded))
     return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings)
