@@ -74,7 +74,7 @@ def _optimize(args: argparse.Namespace) -> int:
     from orchestrator.optimize.driver import run_optimization
 
     return run_optimization(args.config, args.set, Path(args.out) if args.out else None, workers=args.workers,
-                            scheduler=args.scheduler, resume=args.resume)
+                            scheduler=args.scheduler, resume=args.resume, allow_code=args.allow_code)
 
 
 
@@ -118,6 +118,8 @@ def parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=int, help="local worker processes (default 2)")
     where.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     optimize.add_argument("--resume", action="store_true", help="continue the optimization in --out")
+    optimize.add_argument("--allow-code", action="store_true",
+                          help="let the config's 'function: module:callable' import a module outside cosim")
     _add_set(optimize, "override a config value, e.g. algorithm.pop_size=8")
     optimize.set_defaults(func=_optimize)
 
@@ -136,8 +138,8 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt:
-        print("interrupted (Ctrl-C): stopped", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        print(f"interrupted (Ctrl-C): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `cosim ... | head`: the reader left; nothing more to print
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import pickle
 import signal
 import socket
 import sqlite3
@@ -25,10 +24,11 @@ import pytest
 import yaml
 
 from orchestrator.cli import main
-from orchestrator.optimize.archive import design_key
+from orchestrator.optimize.archive import Archive, design_key
+from orchestrator.optimize.driver import BoundsProblem, load_state, replay
 from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
 from orchestrator.optimize.executors import LocalExecutor
-from orchestrator.optimize.spec import read_optimize_config
+from orchestrator.optimize.spec import OptimizeConfig, read_optimize_config
 from orchestrator.paths import configs_dir, project_root
 
 TESTS = configs_dir() / "optimize" / "tests"
@@ -42,6 +42,17 @@ POP = 6
 LIMITS = ('base_overrides=[experiment.stop=8.0, "experiment.limits={body.roll: [-0.25, 0.25], '
           'body.pitch: [-0.7, 0.7]}"]')
 CONSTRAINT = "constraints=[{metric: slope_load_transfer, max: 0.275}]"
+
+
+def replayed(out: Path):  # noqa: ANN201
+    """A finished folder's state and its algorithm, rebuilt from the archive as --resume does."""
+    config = OptimizeConfig.model_validate(yaml.safe_load((out / "config.yaml").read_text())["optimization"])
+    state = load_state(out)
+    archive = Archive.open_existing(out / "evaluations.sqlite")
+    try:
+        return state, replay(config, BoundsProblem(config), archive, state, out)
+    finally:
+        archive.close()
 
 
 def optimize(*args: str | Path) -> int:
@@ -116,10 +127,9 @@ def test_zdt1_final_population_equals_pymoo(tmp_path):
 
     out = tmp_path / "zdt1"
     assert optimize(ZDT1, "--out", out, "--workers", "2") == 0
-    with open(out / "checkpoint.pkl", "rb") as f:
-        state = pickle.load(f)
+    state, algorithm = replayed(out)
     assert state.generation == 15
-    ours_F, ours_X = state.algorithm.opt.get("F"), state.algorithm.opt.get("X")
+    ours_F, ours_X = algorithm.opt.get("F"), algorithm.opt.get("X")
 
     reference = minimize(get_problem("zdt1", n_var=5), NSGA2(pop_size=20), ("n_gen", 15), seed=1)
     assert ours_F.shape == reference.F.shape
@@ -195,13 +205,12 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(reference, tmp_path):
     in_gen = lambda g, rows: sum(1 for r in rows if r[1] == g)  # noqa: E731
 
     first = kill_when(out, log, lambda rows: 1 <= in_gen(1, rows) < POP)
-    assert 1 <= in_gen(1, first) < POP and not (out / "checkpoint.pkl").exists()
+    assert 1 <= in_gen(1, first) < POP and not (out / "state.json").exists()
     before = kill_when(out, log, lambda rows: 1 <= in_gen(2, rows) < n_gen2, resume=True)
     assert before[:len(first)] == first, "an evaluation committed before the first kill changed or vanished"
     done_gen2 = in_gen(2, before)
     assert in_gen(1, before) == POP and 1 <= done_gen2 < n_gen2
-    with open(out / "checkpoint.pkl", "rb") as f:
-        assert pickle.load(f).generation == 1  # the last complete generation
+    assert load_state(out).generation == 1  # the last complete generation
     print(f"killed with {len(first)} of {POP} evaluations of generation 1, then with {done_gen2} of "
           f"{n_gen2} of generation 2")
 
@@ -313,8 +322,7 @@ def test_failed_simulation_is_recorded_and_infeasible(two_generations):
     assert all(status_of[design_key(x)] == "ok" for x in front[names].to_numpy())
     assert (front["constraint_slope_load_transfer"] <= 0.275).all()
 
-    with open(two_generations / "checkpoint.pkl", "rb") as f:
-        algorithm = pickle.load(f).algorithm
+    _, algorithm = replayed(two_generations)
     judged = [status_of[design_key(individual.X)] for individual in algorithm.pop]
     for individual, status in zip(algorithm.pop, judged):
         assert (individual.CV[0] > 0.0) == (status != "ok"), status
@@ -522,7 +530,7 @@ def test_two_generation_xt28_optimization_outputs(two_generations):
     the evaluation rate and the time split."""
     out = two_generations
     for name in ("pareto.csv", "hypervolume.csv", "pareto.png", "hypervolume.png", "config.yaml", "run.json",
-                 "evaluations.sqlite", "checkpoint.pkl"):
+                 "evaluations.sqlite", "state.json"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     for name in ("pareto.png", "hypervolume.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

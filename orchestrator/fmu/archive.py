@@ -8,6 +8,8 @@ there. Each FMU file is unpacked once per process (keyed by path, size and modif
 from __future__ import annotations
 
 import atexit
+import os
+import re
 import shutil
 import stat
 import tempfile
@@ -35,16 +37,43 @@ def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:
         raise InputError(f"{fmu}: archive member '{name}' is a symbolic link; refusing to unpack")
 
 
+def max_unpacked_bytes() -> int:
+    """The most an FMU or SSP may unpack to, bytes: COSIM_MAX_UNPACKED_BYTES, default 4 GiB (zipfile
+    writes no more of a member than its declared size, so the declared sum bounds the disk used)."""
+    value = os.environ.get("COSIM_MAX_UNPACKED_BYTES", "")
+    try:
+        return int(float(value)) if value else DEFAULT_MAX_UNPACKED_BYTES
+    except ValueError:
+        raise InputError(f"COSIM_MAX_UNPACKED_BYTES={value!r}: expected a number of bytes") from None
+
+
 def safe_extract(fmu: Path, destination: Path) -> None:
-    """Unpack `fmu` into `destination` after checking every member."""
+    """Unpack `fmu` into `destination` after checking every member and the unpacked size."""
     try:
         with zipfile.ZipFile(fmu) as zf:
             members = zf.infolist()
             for info in members:
                 _check_member(fmu, info)
+            size, limit = sum(info.file_size for info in members), max_unpacked_bytes()
+            if size > limit:
+                raise InputError(f"{fmu}: unpacks to {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB "
+                                 "allowed (set COSIM_MAX_UNPACKED_BYTES to allow more); refusing to unpack")
             zf.extractall(destination)
-    except zipfile.BadZipFile:
-        raise InputError(f"{fmu}: not an FMU (not a valid zip archive)") from None
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError) as e:
+        raise InputError(f"{fmu}: not an FMU (not a valid zip archive) ({e})") from None
+    except OSError as e:
+        raise InputError(f"{fmu}: cannot unpack ({e.strerror or e})") from None
+
+
+def _declared_fmi_version(xml: Path) -> str | None:
+    """The fmiVersion attribute of a model description, read from its start without parsing it."""
+    try:
+        with open(xml, "rb") as f:
+            head = f.read(65536).decode("utf-8", "replace")
+    except OSError:
+        return None
+    match = re.search(r"<fmiModelDescription\b[^>]*?\bfmiVersion\s*=\s*[\"']([^\"']*)[\"']", head)
+    return match.group(1) if match else None
 
 
 @dataclass
@@ -56,6 +85,10 @@ class UnpackedFmu:
 
     @cached_property
     def description(self) -> ModelDescription:
+        version = _declared_fmi_version(self.directory / "modelDescription.xml")
+        if version is not None and version != "2.0":
+            raise InputError(f"{self.path}: an FMI {version} FMU (fmiVersion=\"{version}\"); cosim runs FMI 2.0 "
+                             "co-simulation FMUs (export it as FMI 2.0)")
         try:
             return read_model_description(str(self.directory))
         except Exception as e:  # fmpy raises plain exceptions for a broken XML
@@ -94,6 +127,9 @@ class UnpackedFmu:
         return result
 
 
+DEFAULT_MAX_UNPACKED_BYTES = 4 * 2**30
+TEMP_PREFIX = "cosim-"
+
 _extracted: dict[tuple[str, int, int], Path] = {}
 _unpacked: dict[Path, "UnpackedFmu"] = {}
 
@@ -104,7 +140,9 @@ def extract_once(archive: Path, prefix: str) -> Path:
     status = archive.stat()
     key = (str(archive), status.st_size, status.st_mtime_ns)
     if key not in _extracted:
-        directory = Path(tempfile.mkdtemp(prefix=prefix))
+        if not _extracted:
+            remove_orphans()
+        directory = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-{prefix}"))
         try:
             safe_extract(archive, directory)
         except BaseException:
@@ -114,12 +152,26 @@ def extract_once(archive: Path, prefix: str) -> Path:
     return _extracted[key]
 
 
+def remove_orphans() -> None:
+    """Remove the unpacked FMUs and SSPs of cosim processes that no longer run (killed ones)."""
+    for folder in Path(tempfile.gettempdir()).glob(f"{TEMP_PREFIX}*-*"):
+        pid = folder.name[len(TEMP_PREFIX):].split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid() or not folder.is_dir():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except PermissionError:
+            continue
+
+
 def unpack(fmu: Path) -> UnpackedFmu:
     """The unpacked FMU (unpacked once per process; the folder is removed at exit)."""
     fmu = Path(fmu).resolve()
     if not fmu.is_file():
         raise InputError(f"{fmu}: FMU file not found (run 'cosim build' to build the project's FMUs)")
-    directory = extract_once(fmu, f"cosim-{fmu.stem}-")
+    directory = extract_once(fmu, f"{fmu.stem}-")
     if directory not in _unpacked:
         unpacked = UnpackedFmu(fmu, directory)
         unpacked.check_platform()

@@ -91,16 +91,19 @@ class LoadedSystem:
         try:
             for component in system.components:
                 log = MessageLog()
-                slave = FMU2Slave(
-                    guid=component.fmu.description.guid,
-                    unzipDirectory=str(component.fmu.directory),
-                    modelIdentifier=component.fmu.model_identifier,
-                    instanceName=component.name,
-                )
                 # FMUs hosted by a tool (pythonfmu) log nothing, errors included, unless logging is on
                 needs_tool = bool(component.fmu.description.coSimulation.needsExecutionTool)
-                slave.instantiate(callbacks=log.callbacks, loggingOn=needs_tool)
                 self.logs.append(log)
+                try:
+                    slave = FMU2Slave(guid=component.fmu.description.guid,
+                                      unzipDirectory=str(component.fmu.directory),
+                                      modelIdentifier=component.fmu.model_identifier, instanceName=component.name)
+                    slave.instantiate(callbacks=log.callbacks, loggingOn=needs_tool)
+                except Exception as e:  # a library that does not load; fmi2Instantiate returning NULL
+                    reason = log.last_error() if log.errors() else f"{type(e).__name__}: {e}"
+                    raise InputError(f"{component.name} ({component.fmu.path.name}): fmi2Instantiate refused: "
+                                     f"{reason} (a modelDescription.xml that does not match its binary, a "
+                                     "wrong GUID, or missing resources)") from None
                 self.slaves.append(slave)
         except Exception:
             self.close()

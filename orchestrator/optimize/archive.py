@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
+from orchestrator.errors import InputError
+
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS evaluations (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -42,10 +44,29 @@ def design_key(x: Iterable[float]) -> str:
 class Archive:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self.connection = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
-        self.connection.execute("PRAGMA journal_mode=WAL")
-        self.connection.execute("PRAGMA synchronous=NORMAL")
-        self.connection.executescript(SCHEMA)
+        try:
+            self.connection = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+            self.connection.execute("PRAGMA journal_mode=WAL")
+            self.connection.execute("PRAGMA synchronous=NORMAL")
+            self.connection.executescript(SCHEMA)
+            self.connection.execute("SELECT COUNT(*) FROM evaluations").fetchone()
+        except sqlite3.DatabaseError as e:
+            raise InputError(f"{self.path}: not an evaluation archive of cosim ({e}); it is left as it is") from None
+
+    @classmethod
+    def open_existing(cls, path: Path) -> "Archive":
+        """An existing archive, read-only (a folder to resume is checked before anything is written)."""
+        archive = cls.__new__(cls)
+        archive.path = Path(path)
+        try:
+            archive.connection = sqlite3.connect(f"file:{archive.path.resolve()}?mode=ro", uri=True, timeout=30.0)
+            tables = {r[0] for r in archive.connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        except sqlite3.DatabaseError as e:
+            raise InputError(f"{path}: not an evaluation archive of cosim ({e}); it is left as it is") from None
+        if "evaluations" not in tables:
+            archive.close()
+            raise InputError(f"{path}: holds no evaluations table; not an evaluation archive of cosim")
+        return archive
 
     def lookup(self, config_hash: str, x: Iterable[float]) -> dict[str, Any] | None:
         row = self.connection.execute(

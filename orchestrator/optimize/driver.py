@@ -2,18 +2,19 @@
 
 The loop is pymoo's own ask/tell: the algorithm proposes a population, the executor evaluates the
 designs the archive does not already hold, every finished evaluation is committed at once, and the
-algorithm is told the results. After every generation the algorithm's state is checkpointed
-atomically; `--resume` continues from the last checkpoint, finds the evaluations finished since in
-the archive, and so repeats none and loses none, ending on the same front as an uninterrupted run.
+algorithm is told the results. After every generation a data-only state (state.json: generation,
+hypervolume history, timings) is written atomically; `--resume` rebuilds the algorithm by replaying
+the archived generations through ask/tell with the same seed (deterministic, no simulation), finds
+the evaluations finished since in the archive, and so repeats none and loses none, ending on the same
+front as an uninterrupted run. Nothing in a result folder is ever unpickled or imported.
 """
 
 from __future__ import annotations
 
-import os
-import pickle
+import json
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -26,6 +27,7 @@ from pymoo.problems.static import StaticProblem
 
 from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.errors import InputError
+from orchestrator.folder_lock import LOCK_NAME, FolderLock
 from orchestrator.optimize.archive import Archive
 from orchestrator.optimize.evaluation import build_base_system, check_design_targets
 from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
@@ -33,12 +35,11 @@ from orchestrator.optimize.front import automatic_reference, feasible_front, hyp
 from orchestrator.optimize.outputs import write_outputs, write_text_atomic
 from orchestrator.optimize.spec import OptimizeConfig, config_hash, read_optimize_config
 
-CHECKPOINT = "checkpoint.pkl"
+STATE_FILE = "state.json"
 
 
 class BoundsProblem(Problem):
-    """What pymoo needs to know of the problem: sizes and bounds. Evaluation happens outside (ask/tell),
-    so the algorithm's state stays small and picklable."""
+    """What pymoo needs to know of the problem: sizes and bounds. Evaluation happens outside (ask/tell)."""
 
     def __init__(self, config: OptimizeConfig) -> None:
         super().__init__(n_var=len(config.variables), n_obj=len(config.objectives),
@@ -69,23 +70,73 @@ def to_arrays(config: OptimizeConfig, records: list[dict]) -> tuple[np.ndarray, 
 
 @dataclass
 class State:
-    """Everything a checkpoint holds."""
+    """What the folder keeps besides the archive, as plain data (`state.json`): never code, so a
+    resumed folder cannot run anything. The algorithm itself is rebuilt by replaying the archived
+    evaluations through pymoo's ask/tell with the same seed, which is deterministic."""
 
-    algorithm: Any
     generation: int = 0
     reference_point: list[float] | None = None
     history: list[tuple[int, int, float]] = field(default_factory=list)  # generation, evaluations, hv
     config_hash: str = ""
     seconds: dict[str, float] = field(default_factory=lambda: {"evaluations": 0.0, "algorithm": 0.0, "total": 0.0})
+    evaluations: int = 0  # rows of the archive when the state was written
+    stop_reason: str | None = None  # set once the optimization has ended
 
 
-def save_checkpoint(folder: Path, state: State) -> None:
-    tmp = folder / f".{CHECKPOINT}.tmp"
-    with open(tmp, "wb") as f:
-        pickle.dump(state, f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, folder / CHECKPOINT)
+def save_state(folder: Path, state: State) -> None:
+    write_text_atomic(folder / STATE_FILE, json.dumps(asdict(state), indent=1) + "\n")
+
+
+def load_state(folder: Path) -> State:
+    """The folder's state.json, or InputError naming it and what is wrong."""
+    path = folder / STATE_FILE
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        state = State(**data)
+        state.history = [(int(g), int(n), float(hv)) for g, n, hv in state.history]
+        if not (isinstance(state.generation, int) and state.generation >= 0 and isinstance(state.config_hash, str)
+                and isinstance(state.evaluations, int) and isinstance(state.seconds, dict)):
+            raise ValueError("a field has the wrong type")
+        state.seconds = {k: float(state.seconds.get(k, 0.0)) for k in ("evaluations", "algorithm", "total")}
+        if state.reference_point is not None:
+            state.reference_point = [float(v) for v in state.reference_point]
+    except (OSError, UnicodeDecodeError, ValueError, TypeError) as e:
+        raise InputError(f"--resume {folder}: {path.name} is unreadable or not written by cosim "
+                         f"({type(e).__name__}: {e}); the folder cannot be resumed") from None
+    return state
+
+
+def new_algorithm(config: OptimizeConfig, problem: Problem) -> NSGA2:
+    algorithm = NSGA2(pop_size=config.algorithm.pop_size)
+    algorithm.setup(problem, termination=("n_gen", config.algorithm.n_gen), seed=config.algorithm.seed, verbose=False)
+    return algorithm
+
+
+def tell(config: OptimizeConfig, problem: Problem, algorithm: NSGA2, population: Any, records: list[dict]) -> None:
+    F, G = to_arrays(config, records)
+    Evaluator().eval(StaticProblem(problem, F=F, G=G) if G is not None else StaticProblem(problem, F=F), population)
+    algorithm.tell(infills=population)
+
+
+def replay(config: OptimizeConfig, problem: Problem, archive: Archive, state: State, out: Path) -> NSGA2:
+    """The algorithm after the state's generations, rebuilt from the archive alone (no simulation);
+    InputError when the archive lacks a design those generations evaluated."""
+    algorithm = new_algorithm(config, problem)
+    rows = archive.count(state.config_hash)
+    if rows < state.evaluations:
+        raise InputError(f"--resume {out}: evaluations.sqlite holds {rows} evaluations of this problem, "
+                         f"{STATE_FILE} recorded {state.evaluations}; the archive is not the one of this state "
+                         "(restore it, or start a new folder)")
+    for generation in range(1, state.generation + 1):
+        population = algorithm.ask()
+        records = [archive.lookup(state.config_hash, x) for x in population.get("X")]
+        missing = sum(r is None for r in records)
+        if missing:
+            raise InputError(f"--resume {out}: evaluations.sqlite lacks {missing} of the {len(records)} designs "
+                             f"of generation {generation}, which {STATE_FILE} records as done; the archive is "
+                             "not the one of this state (restore it, or start a new folder)")
+        tell(config, problem, algorithm, population, records)
+    return algorithm
 
 
 def _differences(old: Any, new: Any, path: str = "") -> list[str]:
@@ -119,31 +170,47 @@ class ProgressLine:
 
 
 def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> State | None:
+    """The state to resume from (None: start from generation 1), or InputError before anything is written."""
     if resume:
-        checkpoint = out / CHECKPOINT
         saved = read_yaml_mapping(out / "config.yaml", "saved configuration") if (out / "config.yaml").is_file() else {}
-        if not checkpoint.is_file():
+        if not (out / STATE_FILE).is_file():
             if saved and saved == resolved:  # stopped during generation 1: start over (same seed, same
                 return None                  # population); the archive supplies what had finished
-            raise InputError(f"--resume {out}: no {CHECKPOINT} there (nothing to resume)")
-        with open(checkpoint, "rb") as f:
-            state: State = pickle.load(f)
+            old = " (its checkpoint.pkl is of an older cosim, which is never loaded)" if (out / "checkpoint.pkl").exists() else ""
+            raise InputError(f"--resume {out}: no {STATE_FILE} there (nothing to resume){old}")
+        state = load_state(out)
         if state.config_hash != chash or saved != resolved:
             diffs = _differences(saved, resolved) or ["(the problem's hash differs)"]
             raise InputError(f"--resume {out}: the folder holds a different optimization; differences: "
                              + "; ".join(diffs[:5]) + (" ..." if len(diffs) > 5 else ""))
+        if not (out / "evaluations.sqlite").is_file():
+            raise InputError(f"--resume {out}: evaluations.sqlite is missing, and {STATE_FILE} records "
+                             f"{state.evaluations} evaluations; the folder cannot be resumed")
         return state
-    if out.exists() and any(out.iterdir()):
+    if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
         raise InputError(f"--out {out}: folder exists and is not empty (use --resume to continue it, or another folder)")
     return None  # a fresh folder: written only once the executor has started (see run_optimization)
 
 
+def check_function_allowed(config: OptimizeConfig, origin: str, allow_code: bool) -> None:
+    """InputError unless `function:` names cosim's own code or the user allowed code (--allow-code)."""
+    if config.function is None or allow_code:
+        return
+    module = config.function.partition(":")[0]
+    if module != "orchestrator" and not module.startswith("orchestrator."):
+        raise InputError(f"{origin}: function: '{config.function}' imports module '{module}', code from outside "
+                         "cosim: a config with such a function is a program, not data. Pass --allow-code to run it")
+
+
 def run_optimization(config_path: str | Path, overrides: list[str] | None, out: Path | None,
                      workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-                     stream: TextIO = sys.stdout) -> int:
-    """The whole command: returns the exit code."""
+                     stream: TextIO | None = None, allow_code: bool = False) -> int:
+    """The whole command: returns the exit code. `allow_code`: the config's `function:` may import a
+    module outside cosim (such a config is code, and runs with the user's rights)."""
+    stream = stream or sys.stdout
     check_executor_args(workers, scheduler)
     config, loaded = read_optimize_config(config_path, overrides)
+    check_function_allowed(config, loaded.origin(("function",)), allow_code)
     base_data = None
     if config.base:
         system = build_base_system(config)
@@ -156,29 +223,39 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     resolved = {"optimization": config.model_dump(mode="json"), "base": base_data}
     out = Path(out or Path("results") / f"optimize_{Path(config_path).stem}")
     state = _prepare_folder(out, resume, resolved, chash)
+    problem = BoundsProblem(config)
+    algorithm = None
+    if state is not None:
+        archive = Archive.open_existing(out / "evaluations.sqlite")
+        try:
+            algorithm = replay(config, problem, archive, state, out)
+        finally:
+            archive.close()
+    lock = FolderLock(out, "--resume") if resume else None  # after the checks: a refusal writes nothing
     # Start the workers (or reach the scheduler) before writing anything: a refusal there (no
     # scheduler, a worker that cannot load the problem) must not leave a half-made folder behind.
     executor = DaskExecutor(config, scheduler) if scheduler else LocalExecutor(config, workers or 2)
     if state is None:
         out.mkdir(parents=True, exist_ok=True)
+        if lock is None:
+            lock = FolderLock(out, "--out")
+            if (out / "config.yaml").exists():  # another run made the folder while the workers started
+                lock.release()
+                executor.close()
+                raise InputError(f"--out {out}: another cosim optimize started in this folder meanwhile")
         write_text_atomic(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
-
-    problem = BoundsProblem(config)
-    if state is None:
-        algorithm = NSGA2(pop_size=config.algorithm.pop_size)
-        algorithm.setup(problem, termination=("n_gen", config.algorithm.n_gen), seed=config.algorithm.seed,
-                        verbose=False)
-        state = State(algorithm=algorithm, reference_point=config.reference_point, config_hash=chash)
+        state = State(reference_point=config.reference_point, config_hash=chash)
+        algorithm = new_algorithm(config, problem)
     archive = Archive(out / "evaluations.sqlite")
     archive.set_meta("config_hash", chash)
     progress = ProgressLine(stream, config.algorithm.n_gen)
     started = time.perf_counter()
     total_before = state.seconds["total"]  # the sessions before this one (a resumed run)
     simulated = 0
-    stop_reason = "n_gen reached"
+    stop_reason = state.stop_reason or "n_gen reached"
+    interrupted = False
     try:
-        algorithm = state.algorithm
-        while algorithm.has_next():
+        while state.stop_reason is None and algorithm.has_next():
             t0 = time.perf_counter()
             population = algorithm.ask()
             X = population.get("X")
@@ -194,10 +271,7 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
             executor.map([X[i] for i in todo], finished)
             t2 = time.perf_counter()
             simulated += len(todo)
-            F, G = to_arrays(config, records)
-            Evaluator().eval(StaticProblem(problem, F=F, G=G) if G is not None else StaticProblem(problem, F=F),
-                             population)
-            algorithm.tell(infills=population)
+            tell(config, problem, algorithm, population, records)
             state.generation = generation
             all_records = archive.rows(chash)
             if state.reference_point is None:
@@ -206,9 +280,10 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
             state.history.append((generation, len(all_records), hv))
             state.seconds["evaluations"] += t2 - t1
             state.seconds["algorithm"] += (t1 - t0) + (time.perf_counter() - t2)
-            # checkpointed with the generation, so a killed session's time is not lost on --resume
+            # saved with the generation, so a killed session's time is not lost on --resume
             state.seconds["total"] = total_before + time.perf_counter() - started
-            save_checkpoint(out, state)
+            state.evaluations = len(all_records)
+            save_state(out, state)
             write_outputs(out, config, all_records, state.history, state.reference_point, final=False)
             progress.show(generation, len(all_records), simulated, hv)
             if config.stopping and len(state.history) > config.stopping.window:
@@ -218,18 +293,24 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
                     stop_reason = (f"hypervolume gain {gain:.3g} over the last {config.stopping.window} "
                                    f"generations is below {config.stopping.tolerance:g}")
                     break
+    except KeyboardInterrupt:
+        interrupted = True
+        raise KeyboardInterrupt(f"every finished evaluation is in {out / 'evaluations.sqlite'}; 'cosim optimize "
+                                f"... --out {out} --resume' continues from generation {state.generation + 1}") from None
     finally:
         progress.close()
         replaced, n_workers = executor.replaced, executor.n_workers
-        executor.close()
+        executor.close(kill=interrupted)
     state.seconds["total"] = total_before + time.perf_counter() - started
-    save_checkpoint(out, state)
     all_records = archive.rows(chash)
+    state.evaluations, state.stop_reason = len(all_records), stop_reason
+    save_state(out, state)
     write_outputs(out, config, all_records, state.history, state.reference_point, final=True,
                   run_info={"stop_reason": stop_reason, "seconds": state.seconds, "simulated_this_session": simulated,
                             "workers": n_workers, "scheduler": scheduler,
                             "workers_replaced": replaced, "seed": config.algorithm.seed, "config_hash": chash})
     archive.close()
+    lock.release()
     counts = {s: sum(1 for r in all_records if r["status"] == s) for s in ("ok", "infeasible", "failed")}
     front = feasible_front(all_records)
     print(f"optimize: {state.generation} generations, {len(all_records)} evaluations "

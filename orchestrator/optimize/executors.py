@@ -45,6 +45,8 @@ def _describe_exit(code: int | None) -> str:
 # ---- local worker processes --------------------------------------------------------------------
 
 def _worker_main(config_json: str, connection: Connection) -> None:
+    # Ctrl-C reaches the whole process group: the parent stops the workers and says so once
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     config = OptimizeConfig.model_validate_json(config_json)
     try:
         evaluator = make_evaluator(config)
@@ -184,11 +186,13 @@ class LocalExecutor:
                     self.workers[k] = self._replace(worker, kill=True)
                     on_result(index, failed_record(x, f"timed out after {self.timeout:g} s", name, self.timeout))
 
-    def close(self) -> None:
-        for worker in self.workers:  # all asked first, then all awaited: they exit in parallel
-            worker.ask_to_stop()
+    def close(self, kill: bool = False) -> None:
+        """Stop the workers: each finishes its evaluation first, unless `kill` (Ctrl-C)."""
+        if not kill:
+            for worker in self.workers:  # all asked first, then all awaited: they exit in parallel
+                worker.ask_to_stop()
         for worker in self.workers:
-            worker.stop()
+            worker.stop(kill=kill)
         self.workers = []
 
 
@@ -216,10 +220,11 @@ _ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9.-]+):(\d{1,5}
 MAX_LOCAL_WORKERS = 512
 
 
-def check_executor_args(workers: int | None, scheduler: str | None, stream: TextIO = sys.stderr) -> None:
+def check_executor_args(workers: int | None, scheduler: str | None, stream: TextIO | None = None) -> None:
     """InputError for a worker count below 1 or a scheduler that is not PROTOCOL://HOST:PORT; a warning
     on `stream` when the scheduler is reached unencrypted off this machine (anyone who can reach an
     unauthenticated Dask scheduler can run code on its workers)."""
+    stream = stream or sys.stderr
     if workers is not None and not 1 <= workers <= MAX_LOCAL_WORKERS:
         raise InputError(f"--workers {workers}: expected a number of worker processes from 1 to {MAX_LOCAL_WORKERS}")
     if scheduler is None:
@@ -291,5 +296,5 @@ class DaskExecutor:
                     pending.discard(future)
                     on_result(index, failed_record(x, f"timed out after {timeout:g} s"))
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         self.client.close()

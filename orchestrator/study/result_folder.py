@@ -72,6 +72,7 @@ class ResultFolder:
         self.overwrite = overwrite
         self.staging: Path | None = None
         self.published: Path | None = None
+        self.created: Path | None = None  # the outermost parent folder __enter__ had to make
         cwd = Path.cwd().resolve()
         if self.path.exists() and (self.path.resolve() == cwd or self.path.resolve() in cwd.parents):
             raise InputError(f"--out {self.given}: is the working folder or holds it; choose a folder of its own")
@@ -106,6 +107,7 @@ class ResultFolder:
 
     def __enter__(self) -> "ResultFolder":
         parent = self.path.parent
+        self.created = next((a for a in reversed([parent, *parent.parents]) if not a.exists()), None)
         try:
             parent.mkdir(parents=True, exist_ok=True)
             with _locked(parent):
@@ -117,8 +119,26 @@ class ResultFolder:
                 self.staging = parent / f".{self.path.name}.staging-{os.getpid()}"
                 self.staging.mkdir()
         except OSError as e:
+            self._remove_created()
             raise InputError(f"--out {self.given}: cannot write there ({e.filename}: {e.strerror})") from None
+        except InputError:
+            self._remove_created()
+            raise
         return self
+
+    def _remove_created(self) -> None:
+        """Remove the (empty) parent folders __enter__ made, so a refused run leaves nothing behind."""
+        if self.created is None:
+            return
+        folder = self.path.parent
+        while True:
+            try:
+                folder.rmdir()
+            except OSError:
+                return
+            if folder == self.created:
+                return
+            folder = folder.parent
 
     def file(self, name: str) -> Path:
         assert self.staging is not None
@@ -134,6 +154,7 @@ class ResultFolder:
         assert self.staging is not None
         if exc_type is not None:
             shutil.rmtree(self.staging, ignore_errors=True)
+            self._remove_created()
             return
         try:
             files = sorted(p.name for p in self.staging.iterdir())

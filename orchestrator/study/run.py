@@ -123,8 +123,9 @@ def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
 
 
 def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Path | None, force: bool = False,
-                  master: str = "native", stream: TextIO = sys.stdout) -> int:
+                  master: str = "native", stream: TextIO | None = None) -> int:
     """Run and write DIR/{timeseries.parquet, config.yaml, run.json}; return the exit code."""
+    stream = stream or sys.stdout
     prepared = prepare(config_path, overrides)
     experiment = prepared.config.experiment
     check_before_run(experiment.stop - experiment.start, prepared.config.metrics,
@@ -195,9 +196,10 @@ def _metrics(prepared: PreparedRun, result: RunResult, frame: pd.DataFrame) -> t
         return None, f"cannot compute the metrics: {e}"
 
 
-def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO = sys.stdout) -> int:
+def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO | None = None) -> int:
     """`cosim metrics DIR`: recompute DIR/metrics.json from DIR/timeseries.parquet with the criteria in
     DIR/config.yaml (after `--set metrics.…` overrides), without re-simulating."""
+    stream = stream or sys.stdout
     folder = Path(folder)
     config_file, series = folder / "config.yaml", folder / "timeseries.parquet"
     for needed in (config_file, series):
@@ -205,7 +207,13 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
             raise InputError(f"{folder}: no {needed.name} (is this a result folder of 'cosim run'?)")
     loaded = load_config(config_file, overrides)
     config = parse_run_config(loaded)
-    metrics = evaluate(pd.read_parquet(series), config.metrics)
+    try:
+        frame = pd.read_parquet(series)
+    except Exception as e:  # pyarrow's errors for a truncated or foreign file have no common base
+        raise InputError(f"{series}: not a readable Parquet time series ({type(e).__name__}: {e})") from None
+    if "time" not in frame.columns:
+        raise InputError(f"{series}: no 'time' column; expected the time series of 'cosim run'")
+    metrics = evaluate(frame, config.metrics)
     target = folder / "metrics.json"
     tmp = target.with_name(".metrics.json.tmp")
     tmp.write_text(json.dumps(metrics, indent=2) + "\n")

@@ -278,7 +278,7 @@ def _extract(path: Path) -> Path:
     """The package extracted (once per process) into a temporary folder removed at exit."""
     if not zipfile.is_zipfile(path):
         raise InputError(f"{path}: not an SSP (not a valid zip archive)")
-    return extract_once(path, f"cosim-ssp-{path.stem}-")
+    return extract_once(path, f"ssp-{path.stem}-")
 
 
 def _parse_xml(ssp: Path, directory: Path, member: str) -> ET.Element:
@@ -400,8 +400,26 @@ def _our_annotation(ssp: Path, root: ET.Element) -> dict | None:
             raise InputError(f"{ssp}: annotation {ANNOTATION_TYPE}: not valid JSON: {e}") from None
         if not isinstance(data, dict):
             raise InputError(f"{ssp}: annotation {ANNOTATION_TYPE}: expected a JSON object")
+        for key in ("experiment", "record", "metrics"):
+            if not isinstance(data.get(key, {}), dict):
+                raise InputError(f"{ssp}: annotation {ANNOTATION_TYPE}: '{key}' is {data[key]!r}; expected an object")
+        seeded = data.get("seeded_components", [])
+        if not isinstance(seeded, list) or not all(isinstance(name, str) for name in seeded):
+            raise InputError(f"{ssp}: annotation {ANNOTATION_TYPE}: 'seeded_components' is {seeded!r}; "
+                             "expected a list of component names")
         return data
     return None
+
+
+def _attribute_number(ssp: Path, where: str, element: ET.Element, name: str, default: float) -> float:
+    """A numeric XML attribute, or InputError naming the element, the attribute and its value."""
+    raw = element.get(name)
+    if raw is None:
+        return default
+    try:
+        return float(raw)
+    except ValueError:
+        raise InputError(f"{ssp}: {where}: {name}=\"{raw}\" is not a number") from None
 
 
 def ssp_data(path: Path) -> dict[str, Any]:
@@ -472,8 +490,9 @@ def ssp_data(path: Path) -> dict[str, Any]:
         transformation = connection.find(_q(SSC_NS, "LinearTransformation"))
         if transformation is None:
             transformation = connection.find(_q(SSD_NS, "LinearTransformation"))
-        if transformation is not None and (float(transformation.get("factor", 1)) != 1.0
-                                           or float(transformation.get("offset", 0)) != 0.0):
+        if transformation is not None and (
+                _attribute_number(path, f"{where}: LinearTransformation", transformation, "factor", 1.0) != 1.0
+                or _attribute_number(path, f"{where}: LinearTransformation", transformation, "offset", 0.0) != 0.0):
             raise InputError(f"{path}: {where}: {ends[0]} -> {ends[1]}: linear transformations are not supported")
         for other in ("BooleanMappingTransformation", "IntegerMappingTransformation",
                       "EnumerationMappingTransformation"):
@@ -537,7 +556,10 @@ def read_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[RunC
     path = Path(path).resolve()
     if not path.is_file():
         raise InputError(f"{path}: SSP file not found")
-    data = ssp_data(path)
+    try:
+        data = ssp_data(path)
+    except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check above foresaw
+        raise InputError(f"{path}: malformed System Structure Package ({type(e).__name__}: {e})") from None
     loaded = LoadedConfig(data, path, _origins(data, str(path)))
     for override in overrides or []:
         apply_override(loaded, override)

@@ -1,0 +1,398 @@
+"""Bad input and faults through the command line, as a user or an adversary would give them.
+
+Every case runs `cosim` in-process in an empty working folder holding only the case's own files,
+and asserts the exit code, that the message names the file, key or value at fault, that no
+traceback is printed, and that nothing in the working folder was written, changed or deleted (a
+case may name files it expects to keep or find). Exit 2 is bad input; 1 a failed run.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.paths import configs_dir
+
+RUNS = configs_dir() / "runs"
+ISO = str(RUNS / "passive_iso_f.yaml")
+FLAT = str(RUNS / "static_flat.yaml")
+QUICK = ["--set", "metrics.enabled=false", "--set", "experiment.stop=0.01"]
+BOMB = "a: &a [x, x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{n}: &{n} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"
+    for p, n in zip("abcdefg", "bcdefgh"))
+FLOW_BOMB = "[&a [x, x, x, x, x, x, x, x, x, x], " + ", ".join(
+    f"&{n} [{', '.join([f'*{p}'] * 10)}]" for p, n in zip("abcdefg", "bcdefgh")) + "]"
+
+
+@dataclass
+class Case:
+    id: str
+    argv: list[str]
+    code: int
+    says: list[str]
+    files: dict[str, bytes | str] = field(default_factory=dict)
+    env: dict[str, str] = field(default_factory=dict)
+
+
+def run_case(name: str, *argv: str, code: int = 2, says: list[str], files: dict | None = None,
+             env: dict | None = None) -> Case:
+    return Case(name, list(argv), code, says, files or {}, env or {})
+
+
+def yaml_run(body: str) -> str:
+    """A run config in the working folder: the machine of configs/, a point tire, `body` on top."""
+    return (f"include: [{configs_dir() / 'xt28.yaml'}, {configs_dir() / 'tires' / 'point.yaml'}]\n"
+            f"experiment: {{stop: 0.01, step: 0.001}}\nmetrics: {{enabled: false}}\n{body}")
+
+
+CONFIG_CASES = [
+    run_case("non-utf8", "run", "c.yaml", says=["c.yaml", "not UTF-8"], files={"c.yaml": b"experiment: {stop: 1\xff}\n"}),
+    run_case("binary", "run", "c.yaml", says=["c.yaml", "not UTF-8"], files={"c.yaml": bytes(range(128, 256))}),
+    run_case("include-dev-zero", "run", "c.yaml", says=["/dev/zero", "not a regular file"],
+             files={"c.yaml": "include: /dev/zero\n"}),
+    run_case("include-missing", "run", "c.yaml", says=["gone.yaml", "not found"], files={"c.yaml": "include: gone.yaml\n"}),
+    run_case("include-folder", "run", "c.yaml", says=["sub", "not a regular file"],
+             files={"c.yaml": "include: sub\n", "sub/keep": ""}),
+    run_case("include-cycle", "run", "c.yaml", says=["c.yaml", "cycle"], files={"c.yaml": "include: c.yaml\n"}),
+    run_case("config-missing", "run", "none.yaml", says=["none.yaml", "not found"]),
+    run_case("yaml-syntax", "run", "c.yaml", says=["c.yaml", "not valid YAML"], files={"c.yaml": "a: [1, 2\n"}),
+    run_case("top-level-list", "run", "c.yaml", says=["c.yaml", "mapping"], files={"c.yaml": "- 1\n- 2\n"}),
+    run_case("alias-bomb-vehicle", "run", "c.yaml", says=["c.yaml", "expands to more than"],
+             files={"c.yaml": BOMB + "vehicle: {bomb: *h}\n"}),
+    run_case("alias-bomb-set", "run", ISO, "--set", "vehicle.x=" + FLOW_BOMB, says=["--set vehicle.x", "expands"]),
+    run_case("unknown-top-key", "run", "c.yaml", says=["c.yaml", "experimnt", "did you mean 'experiment'"],
+             files={"c.yaml": yaml_run("experimnt: {stop: 5, step: 0.001}\n")}),
+    run_case("stop-nan", "run", ISO, "--set", "experiment.stop=.nan", says=["--set", "experiment.stop", "finite"]),
+    run_case("stop-inf", "run", ISO, "--set", "experiment.stop=.inf", says=["experiment.stop", "finite"]),
+    run_case("stop-minus-inf", "run", ISO, "--set", "experiment.stop=-.inf", says=["experiment.stop", "finite"]),
+    run_case("start-nan", "run", ISO, "--set", "experiment.start=.nan", says=["experiment.start", "finite"]),
+    run_case("step-nan", "run", ISO, "--set", "experiment.step=.nan", says=["experiment.step", "finite"]),
+    run_case("step-zero", "run", ISO, "--set", "experiment.step=0", says=["experiment.step", "greater than 0"]),
+    run_case("step-negative", "run", ISO, "--set", "experiment.step=-0.001", says=["experiment.step"]),
+    run_case("stop-1e9", "run", ISO, "--set", "experiment.stop=1e9", says=["experiment.stop", "GiB", "record.decimation"]),
+    run_case("stop-before-start", "run", ISO, "--set", "experiment.start=5", "--set", "experiment.stop=4",
+             says=["experiment", "must be after start"]),
+    run_case("not-whole-steps", "run", ISO, "--set", "experiment.stop=3.0", "--set", "experiment.step=0.4",
+             says=["experiment", "7.5 steps", "not a whole number", "stop 2.8"]),
+    run_case("init-tolerance-nan", "run", ISO, "--set", "experiment.init_tolerance=.nan",
+             says=["experiment.init_tolerance", "finite"]),
+    run_case("init-iterations-negative", "run", ISO, "--set", "experiment.init_iterations=-1",
+             says=["experiment.init_iterations"]),
+    run_case("init-iterations-text", "run", ISO, "--set", "experiment.init_iterations=many",
+             says=["experiment.init_iterations", "many"]),
+    run_case("limits-nan", "run", ISO, "--set", "experiment.limits={body.z_cm: [.nan, .nan]}",
+             says=["experiment.limits", "finite"]),
+    run_case("limits-reversed", "run", ISO, "--set", "experiment.limits={body.z_cm: [5, 1]}",
+             says=["limits.body.z_cm", "low < high"]),
+    run_case("limits-one-value", "run", ISO, "--set", "experiment.limits={body.z_cm: [1]}", says=["experiment.limits"]),
+    run_case("limits-unknown-signal", "run", ISO, "--set", "experiment.limits={body.z_c: [-1, 1]}",
+             says=["body.z_c", "did you mean 'body.z_cm'"]),
+    run_case("master-unknown", "run", ISO, "--set", "experiment.master=jacoby", says=["experiment.master", "jacoby"]),
+    run_case("extrapolation-2", "run", ISO, "--set", "experiment.extrapolation=2", says=["experiment.extrapolation"]),
+    run_case("decimation-zero", "run", ISO, "--set", "record.decimation=0", says=["record.decimation"]),
+    run_case("record-unknown-signal", "run", ISO, "--set", "record.signals=[body.seat_azz]",
+             says=["record.signals", "body.seat_azz", "did you mean"]),
+    run_case("parameter-inf", "run", ISO, "--set", "components.susp.parameters.k_front=.inf",
+             says=["--set", "components.susp.parameters.k_front", "finite"]),
+    run_case("parameter-nan", "run", ISO, "--set", "components.susp.parameters.c_rear=.nan",
+             says=["components.susp.parameters.c_rear", "finite"]),
+    run_case("parameter-unknown", "run", ISO, "--set", "components.susp.parameters.k_frnt=1",
+             says=["k_frnt", "did you mean 'k_front'"]),
+    run_case("parameter-text-for-real", "run", ISO, "--set", "components.susp.parameters.k_front=stiff",
+             says=["k_front", "stiff"]),
+    run_case("tire-stiffness-negative", "run", ISO, "--set", "components.tire.parameters.stiffness=-1",
+             says=["components.tire.parameters.stiffness", "-1", "range"]),
+    run_case("tire-radius-zero", "run", ISO, "--set", "components.tire.parameters.unloaded_radius=0",
+             says=["unloaded_radius", "range"]),
+    run_case("tire-friction-zero", "run", ISO, "--set", "components.tire.parameters.friction=0",
+             says=["friction", "range"]),
+    run_case("fmu-file-missing", "run", ISO, "--set", "components.tire.fmu=/nonexistent/tire.fmu",
+             says=["/nonexistent/tire.fmu", "not found"]),
+    run_case("connection-malformed", "run", "c.yaml", says=["c.yaml", "connections", "COMPONENT.VARIABLE"],
+             files={"c.yaml": yaml_run("connections: [{from: body, to: tire.hub_z_fl}]\n")}),
+    run_case("connection-unknown-variable", "run", "c.yaml", says=["body.hub_zz_fl", "did you mean"],
+             files={"c.yaml": yaml_run("connections: [{from: body.hub_zz_fl, to: tire.hub_z_fl}]\n")}),
+    run_case("binding-unknown-property", "run", ISO, "--set", "bindings.body.tire_k_static=tire.stiffnes",
+             says=["tire.stiffnes", "did you mean"]),
+    run_case("binding-set-target", "run", ISO, "--set", "components.body.parameters.tire_k_static=1e6",
+             says=["tire_k_static", "bound to tire.stiffness"]),
+    run_case("set-without-equals", "run", ISO, "--set", "experiment.stop", says=["--set experiment.stop", "KEY=VALUE"]),
+    run_case("set-unknown-key", "run", ISO, "--set", "experimen.stop=3", says=["experimen", "did you mean 'experiment'"]),
+    run_case("metrics-skip-negative", "run", ISO, "--set", "metrics.skip=-1", says=["metrics.skip"]),
+    run_case("metrics-exposure-zero", "run", ISO, "--set", "metrics.exposure=0", says=["metrics.exposure"]),
+    run_case("metrics-signal-unknown", "run", ISO, "--set", "metrics.seat.z=body.seat_azz",
+             says=["metrics.seat.z", "did you mean 'body.seat_az'"]),
+    run_case("run-too-short-for-metrics", "run", ISO, "--set", "experiment.stop=1",
+             says=["experiment.stop", "2.59 s", "metrics.enabled=false"]),
+    run_case("seed-text", "run", ISO, "--set", "seed=lucky", says=["seed", "lucky"]),
+]
+
+ROAD = ["run", FLAT, *QUICK, "--set", "components.road.parameters.profile_file=road.csv"]
+ROAD_CASES = [
+    run_case("road-csv-empty", *ROAD, says=["road.csv", "empty file"], files={"road.csv": ""}),
+    run_case("road-csv-header-only", *ROAD, says=["road.csv", "0 data rows"], files={"road.csv": "x,z\n"}),
+    run_case("road-csv-non-monotonic", *ROAD, says=["road.csv:4", "strictly increasing"],
+             files={"road.csv": "x,z\n0,0\n2,0\n1,0\n"}),
+    run_case("road-csv-duplicate-x", *ROAD, says=["road.csv:3", "strictly increasing"],
+             files={"road.csv": "x,z\n0,0\n0,0\n1,0\n"}),
+    run_case("road-csv-nan", *ROAD, says=["road.csv:3", "'nan'", "finite"], files={"road.csv": "x,z\n0,0\n1,nan\n2,0\n"}),
+    run_case("road-csv-text", *ROAD, says=["road.csv:3", "'bump'"], files={"road.csv": "x,z\n0,0\n1,bump\n2,0\n"}),
+    run_case("road-csv-missing", *ROAD, says=["road.csv", "cannot open"]),
+]
+
+
+def fmu_variant(name: str, edit) -> dict[str, bytes]:  # noqa: ANN001
+    """The road FMU with its model description edited by `edit(text) -> text`, as file `name`."""
+    source = Path(__file__).resolve().parents[1] / "fmus" / "road.fmu"
+    target = Path(name)
+    import io
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "modelDescription.xml":
+                data = edit(data.decode()).encode()
+            zout.writestr(info, data)
+    return {str(target): buffer.getvalue()}
+
+
+def zip_of(members: dict[str, bytes]) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return buffer.getvalue()
+
+
+ROAD_FMU = ["run", ISO, *QUICK, "--set", "components.road.fmu=road.fmu"]
+FMU_CASES = [
+    run_case("fmu-wrong-guid", *ROAD_FMU, says=["road.fmu", "GUID"],
+             files=lambda: fmu_variant("road.fmu", lambda x: re.sub(r'guid="[^"]*"', 'guid="{0-0-0}"', x))),
+    run_case("fmu-fmi3", *ROAD_FMU, says=["road.fmu", "FMI 3.0", "FMI 2.0"],
+             files=lambda: fmu_variant("road.fmu", lambda x: x.replace('fmiVersion="2.0"', 'fmiVersion="3.0"'))),
+    run_case("fmu-broken-xml", *ROAD_FMU, says=["road.fmu", "modelDescription.xml"],
+             files=lambda: fmu_variant("road.fmu", lambda x: x[: len(x) // 2])),
+    run_case("fmu-not-a-zip", *ROAD_FMU, says=["road.fmu", "not a valid zip"], files={"road.fmu": b"PK\x03\x04junk"}),
+    run_case("fmu-unpack-bomb", *ROAD_FMU, says=["road.fmu", "unpacks to", "COSIM_MAX_UNPACKED_BYTES"],
+             files=lambda: {"road.fmu": zip_of({"modelDescription.xml": b"<x/>", "big": bytes(8 * 2**20)})},
+             env={"COSIM_MAX_UNPACKED_BYTES": "4e6"}),
+    run_case("fmu-zip-slip", *ROAD_FMU, says=["road.fmu", "leaves the archive"],
+             files=lambda: {"road.fmu": zip_of({"modelDescription.xml": b"<x/>", "../../evil": b"x"})}),
+    run_case("fmu-no-binary", *ROAD_FMU, says=["road.fmu", "no binary for this platform"],
+             files=lambda: {"road.fmu": zip_of({"modelDescription.xml": _road_description()})}),
+]
+
+
+def _road_description() -> bytes:
+    with zipfile.ZipFile(Path(__file__).resolve().parents[1] / "fmus" / "road.fmu") as z:
+        return z.read("modelDescription.xml")
+
+
+FOLDER_CASES = [
+    run_case("out-is-a-file", "run", ISO, *QUICK, "--out", "taken", says=["--out taken", "not a folder"],
+             files={"taken": "mine"}),
+    run_case("out-foreign-folder-force", "run", ISO, *QUICK, "--out", "mine", "--force",
+             says=["--out mine", "not a result folder of cosim"], files={"mine/notes.txt": "keep me"}),
+    run_case("out-result-folder-with-user-file-force", "run", ISO, *QUICK, "--out", "res", "--force",
+             says=["--out res", "notes.txt", "did not write"],
+             files={"res/.cosim-result": json.dumps({"files": ["run.json"]}), "res/run.json": "{}",
+                    "res/notes.txt": "keep me"}),
+    run_case("out-result-folder-no-force", "run", ISO, *QUICK, "--out", "res", says=["--out res", "--force"],
+             files={"res/.cosim-result": json.dumps({"files": ["run.json"]}), "res/run.json": "{}"}),
+    run_case("out-working-folder", "run", ISO, *QUICK, "--out", ".", "--force", says=["--out .", "working folder"],
+             files={"keep.txt": "mine"}),
+    run_case("out-under-a-file", "run", ISO, *QUICK, "--out", "plain/sub", says=["--out plain/sub", "cannot write"],
+             files={"plain": "a file"}),
+    run_case("metrics-corrupt-parquet", "metrics", "res", says=["timeseries.parquet", "Parquet"],
+             files={"res/config.yaml": (RUNS / "passive_iso_f.yaml").read_text().replace(
+                 "../", str(configs_dir()) + "/"), "res/timeseries.parquet": b"PAR1 not really"}),
+    run_case("metrics-not-a-result-folder", "metrics", "res", says=["res", "no config.yaml"], files={"res/a": ""}),
+]
+
+ZDT1 = str(configs_dir() / "optimize" / "tests" / "zdt1.yaml")
+OPTIMIZE_CASES = [
+    run_case("workers-negative", "optimize", ZDT1, "--workers", "-1", says=["--workers -1"]),
+    run_case("workers-zero", "optimize", ZDT1, "--workers", "0", says=["--workers 0"]),
+    run_case("scheduler-not-a-url", "optimize", ZDT1, "--scheduler", "notaurl", says=["--scheduler notaurl", "tcp://"]),
+    run_case("scheduler-no-port", "optimize", ZDT1, "--scheduler", "tcp://127.0.0.1", says=["tcp://127.0.0.1"]),
+    run_case("function-outside-cosim", "optimize", "f.yaml", says=["f.yaml", "os:system", "--allow-code"],
+             files={"f.yaml": "function: os:system\nvariables: [{name: a, lower: 0, upper: 1, drives: [f.a]}]\n"
+                              "objectives: [f1]\n"}),
+    run_case("variable-bounds-reversed", "optimize", "f.yaml", says=["f.yaml", "lower 1", "below upper 0"],
+             files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+                              "variables: [{name: a, lower: 1, upper: 0, drives: [f.a]}]\nobjectives: [f1]\n"}),
+    run_case("variable-bound-nan", "optimize", "f.yaml", says=["f.yaml", "variables.0.lower", "finite"],
+             files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+                              "variables: [{name: a, lower: .nan, upper: 1, drives: [f.a]}]\nobjectives: [f1]\n"}),
+    run_case("resume-nothing-there", "optimize", ZDT1, "--out", "opt", "--resume", says=["--resume opt"]),
+]
+
+CASES = CONFIG_CASES + ROAD_CASES + FMU_CASES + FOLDER_CASES + OPTIMIZE_CASES
+
+
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file with its size and modification time; SQLite's own sidecar files (-wal, -shm), which
+    merely opening an archive may create, are not data and are left out."""
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) if p.is_file() else (-1, 0)
+            for p in folder.rglob("*") if not p.name.endswith(("-wal", "-shm"))}
+
+
+def materialize(case: Case, folder: Path) -> None:
+    files = case.files() if callable(case.files) else case.files
+    for name, content in files.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content)
+
+
+def check(case: Case, folder: Path, capsys, monkeypatch) -> str:  # noqa: ANN001
+    monkeypatch.chdir(folder)
+    for key, value in case.env.items():
+        monkeypatch.setenv(key, value)
+    materialize(case, folder)
+    before = snapshot(folder)
+    code = main(case.argv)
+    captured = capsys.readouterr()
+    message = captured.err + captured.out
+    assert code == case.code, message
+    assert "Traceback" not in message and "internal error" not in message, message
+    for needle in case.says:
+        assert needle in message, f"{needle!r} not in: {message}"
+    assert snapshot(folder) == before, "the working folder changed"
+    return message
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input_exits_2_names_the_fault_and_writes_nothing(case, fmus, tmp_path, capsys, monkeypatch):
+    check(case, tmp_path, capsys, monkeypatch)
+
+
+def test_the_suite_has_the_cases_it_claims():
+    assert len(CASES) >= 60 and len({c.id for c in CASES}) == len(CASES)
+
+
+# ---- a finished optimization folder, then faults in it ----------------------------------------------
+
+@pytest.fixture(scope="module")
+def finished_zdt1(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("zdt1") / "opt"
+    assert main(["optimize", ZDT1, "--out", str(out), "--workers", "1", "--set", "algorithm.n_gen=3"]) == 0
+    return out
+
+
+RESUME = ["optimize", ZDT1, "--out", "opt", "--workers", "1", "--set", "algorithm.n_gen=3", "--resume"]
+
+
+def _resume_case(finished: Path, folder: Path, damage) -> None:  # noqa: ANN001
+    shutil.copytree(finished, folder / "opt")
+    damage(folder / "opt")
+
+
+@pytest.mark.parametrize("damage, says", [
+    (lambda d: (d / "state.json").write_text("{not json"), ["state.json", "cannot be resumed"]),
+    (lambda d: (d / "state.json").write_text('{"generation": "three"}'), ["state.json"]),
+    (lambda d: (d / "evaluations.sqlite").unlink(), ["evaluations.sqlite is missing"]),
+    (lambda d: (d / "evaluations.sqlite").write_bytes(b"SQLite format 3\0" + bytes(200)), ["evaluations.sqlite"]),
+    (lambda d: (d / "evaluations.sqlite").write_bytes(b"garbage" * 100), ["evaluations.sqlite", "not an evaluation archive"]),
+], ids=["state-not-json", "state-wrong-types", "archive-deleted", "archive-truncated", "archive-garbage"])
+def test_a_damaged_optimization_folder_is_refused_on_resume(damage, says, finished_zdt1, tmp_path, capsys, monkeypatch):
+    _resume_case(finished_zdt1, tmp_path, damage)
+    check(Case("resume", RESUME, 2, says), tmp_path, capsys, monkeypatch)
+
+
+def test_an_archive_missing_a_generation_is_refused(finished_zdt1, tmp_path, capsys, monkeypatch):
+    """Rows of generation 2 deleted: the state says 3 generations are done, the archive cannot
+    replay them; refused with the generation named, nothing changed."""
+    import sqlite3
+
+    def damage(folder: Path) -> None:
+        db = sqlite3.connect(folder / "evaluations.sqlite")
+        with db:
+            db.execute("DELETE FROM evaluations WHERE generation = 2")
+        db.close()
+
+    _resume_case(finished_zdt1, tmp_path, damage)
+    check(Case("resume", RESUME, 2, ["evaluations.sqlite", "state.json"]), tmp_path, capsys, monkeypatch)
+
+
+def test_a_pickle_in_the_folder_is_never_loaded(finished_zdt1, tmp_path, capsys, monkeypatch):
+    """A folder with a checkpoint.pkl that would write a file when unpickled, and no state.json:
+    refused, and the pickle's code never ran."""
+    import pickle
+
+    class Exploit:
+        def __reduce__(self):  # noqa: ANN204
+            return (Path.write_text, (tmp_path / "pwned", "ran"))
+
+    def damage(folder: Path) -> None:
+        (folder / "state.json").unlink()
+        (folder / "config.yaml").write_text("{}\n")  # an older cosim's folder
+        (folder / "checkpoint.pkl").write_bytes(pickle.dumps(Exploit()))
+
+    _resume_case(finished_zdt1, tmp_path, damage)
+    check(Case("resume", RESUME, 2, ["state.json", "never loaded"]), tmp_path, capsys, monkeypatch)
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_resume_of_a_finished_folder_repeats_nothing(finished_zdt1, tmp_path, capsys, monkeypatch):
+    """The replay rebuilds the algorithm from the archive alone: no evaluation is simulated again and
+    the front is unchanged."""
+    shutil.copytree(finished_zdt1, tmp_path / "opt")
+    monkeypatch.chdir(tmp_path)
+    front = (tmp_path / "opt" / "pareto.csv").read_text()
+    assert main(RESUME) == 0
+    run = json.loads((tmp_path / "opt" / "run.json").read_text())
+    assert run["simulated_this_session"] == 0
+    assert (tmp_path / "opt" / "pareto.csv").read_text() == front
+
+
+# ---- System Structure Packages from elsewhere ------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def exported_ssp(tmp_path_factory, fmus) -> Path:  # noqa: ANN001
+    ssp = tmp_path_factory.mktemp("ssp") / "iso.ssp"
+    assert main(["export-ssp", ISO, str(ssp)]) == 0
+    return ssp
+
+
+def _ssp_variant(source: Path, target: Path, edit) -> None:  # noqa: ANN001
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "SystemStructure.ssd":
+                data = edit(data.decode()).encode()
+            zout.writestr(info, data)
+
+
+def _first_connection_transformed(text: str) -> str:
+    """The first connection gets a LinearTransformation whose factor is not a number."""
+    end = text.index("/>", text.index("<ssd:Connection "))
+    return (text[:end] + '><ssc:LinearTransformation factor="abc" offset="0"/></ssd:Connection>'
+            + text[end + 2:])
+
+
+@pytest.mark.parametrize("edit, says", [
+    (_first_connection_transformed, ['factor="abc"', "not a number"]),
+    (lambda t: re.sub(r'("experiment": )\{', r'\1"fast", "x": {', t, count=1), ["annotation", "'experiment'", "an object"]),
+    (lambda t: re.sub(r"(<ssc:Annotation[^>]*>).*?(</ssc:Annotation>)", r"\1<broken\2", t, flags=re.S), ["iso.ssp"]),
+    (lambda t: t[: len(t) // 2], ["iso.ssp"]),
+    (lambda t: t.replace('stopTime="60', 'stopTime="soon'), ["stopTime", "not a number"]),
+], ids=["transformation-factor-text", "annotation-experiment-not-object", "annotation-broken-xml",
+        "ssd-truncated", "stop-time-text"])
+def test_a_malformed_ssp_is_refused(edit, says, exported_ssp, tmp_path, capsys, monkeypatch):  # noqa: ANN001
+    _ssp_variant(exported_ssp, tmp_path / "iso.ssp", edit)
+    check(Case("ssp", ["run", "iso.ssp", "--set", "metrics.enabled=false", "--set", "experiment.stop=0.01"], 2, says),
+          tmp_path, capsys, monkeypatch)
