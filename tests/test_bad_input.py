@@ -9,6 +9,7 @@ case may name files it expects to keep or find). Exit 2 is bad input; 1 a failed
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import zipfile
@@ -396,3 +397,64 @@ def test_a_malformed_ssp_is_refused(edit, says, exported_ssp, tmp_path, capsys, 
     _ssp_variant(exported_ssp, tmp_path / "iso.ssp", edit)
     check(Case("ssp", ["run", "iso.ssp", "--set", "metrics.enabled=false", "--set", "experiment.stop=0.01"], 2, says),
           tmp_path, capsys, monkeypatch)
+
+
+# ---- faults while running -----------------------------------------------------------------------
+
+CRASH = str(configs_dir() / "tests" / "xt28_crash_probe.yaml")
+
+
+def test_a_segfault_while_stepping_fails_the_run_and_keeps_the_series(fmus, tmp_path, capsys, monkeypatch):
+    """crash_probe raises SIGSEGV in fmi2DoStep from t = 1.5 s: `cosim run` survives it (the FMUs
+    run in a child process), exits 1 naming the FMU, the signal and the time, and writes the series
+    up to the crash."""
+    import pandas as pd
+
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", CRASH, "--set", "components.probe.parameters.crash_after=1.5", "--set", "metrics.enabled=false",
+                 "--out", "crash"])
+    message = capsys.readouterr().out
+    assert code == 1, message
+    assert "probe (crash_probe.fmu) crashed with signal SIGSEGV" in message and "t = 1.5 s" in message
+    series = pd.read_parquet(tmp_path / "crash" / "timeseries.parquet")
+    assert series["time"].iloc[-1] == pytest.approx(1.5) and len(series) == 1501
+    run = json.loads((tmp_path / "crash" / "run.json").read_text())
+    assert run["status"] == "failed" and run["failure_time"] == pytest.approx(1.5)
+
+
+def test_a_segfault_in_set_up_fails_the_run(fmus, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", CRASH, "--set", "components.probe.parameters.value=1.0", "--set", "metrics.enabled=false",
+                 "--out", "crash"])
+    assert code == 1 and "crashed with signal SIGSEGV during set-up" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("target", ["group", "process"])
+def test_ctrl_c_stops_a_run_keeps_the_series_and_exits_130(target, fmus, tmp_path):
+    """SIGINT to the process group (a terminal's Ctrl-C) or to cosim alone (no terminal) while the
+    compiled loop runs a 900 s simulation: the run stops at once, the series so far is written, and
+    the exit code is 130 with one line, no traceback."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import pandas as pd
+
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", ISO, "--set", "experiment.stop=900",
+                                "--out", str(tmp_path / "stopped")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    deadline = time.time() + 60
+    while not list(tmp_path.glob(".stopped.staging-*")) and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    if target == "group":
+        os.killpg(process.pid, signal.SIGINT)
+    else:
+        process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and "interrupted (Ctrl-C) at t = " in err
+    series = pd.read_parquet(tmp_path / "stopped" / "timeseries.parquet")
+    assert 0.0 < series["time"].iloc[-1] < 900.0
+    assert json.loads((tmp_path / "stopped" / "run.json").read_text())["status"] == "interrupted"

@@ -29,6 +29,7 @@ fmi2Status model_update(ModelInstance *m) {
 }
 
 fmi2Status model_step(ModelInstance *m, double h) {
+    if (m->r[R_crash_after] >= 0.0 && m->time >= m->r[R_crash_after]) raise(SIGSEGV);
     output_at(m, m->time + h);
     return fmi2OK;
 }

@@ -13,10 +13,10 @@ from typing import Callable
 from orchestrator.master.loaded import LoadedSystem
 from orchestrator.master.native import NativeMaster
 from orchestrator.master.reference import run_reference
-from orchestrator.master.result import RunResult
+from orchestrator.master.result import RecordBuffers, RunResult
 from orchestrator.system import System
 
-__all__ = ["RunResult", "Simulator"]
+__all__ = ["RecordBuffers", "RunResult", "Simulator"]
 
 
 class Simulator:
@@ -28,8 +28,9 @@ class Simulator:
         self._native: NativeMaster | None = None
 
     def run(self, parameters: dict[tuple[str, str], object] | None = None, master: str = "native",
-            progress: Callable[[int, int], bool] | None = None) -> RunResult:
-        """One run from the start time to the stop time; `parameters` override the configured ones."""
+            progress: Callable[[int, int], bool] | None = None, into: RecordBuffers | None = None) -> RunResult:
+        """One run from the start time to the stop time; `parameters` override the configured ones;
+        `into`: where the compiled loop records (see `RecordBuffers`)."""
         buffer = self.loaded.initialize(parameters)
         if master == "reference":
             return run_reference(self.loaded, buffer, progress=progress)
@@ -37,7 +38,7 @@ class Simulator:
             raise ValueError(f"master must be 'native' or 'reference', not {master!r}")
         if self._native is None:
             self._native = NativeMaster(self.loaded)
-        return self._native.run(buffer, progress=progress)
+        return self._native.run(buffer, progress=progress, into=into)
 
     def close(self) -> None:
         self.loaded.close()

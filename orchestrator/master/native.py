@@ -15,7 +15,7 @@ import numpy as np
 
 from orchestrator.fmu.native import load_helper
 from orchestrator.master.loaded import LoadedSystem, steps_of
-from orchestrator.master.result import RunResult, failure_reason
+from orchestrator.master.result import RecordBuffers, RunResult, failure_reason
 
 SOURCE = Path(__file__).with_name("native_loop.c")
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
@@ -66,6 +66,7 @@ class LoopRun(ctypes.Structure):
         ("limit_high", POINTER(c_double)),
         ("progress", ProgressCallback),
         ("progress_every", c_long),
+        ("where", POINTER(c_double)),
         ("steps_done", c_long),
         ("rows_written", c_long),
         ("failure", c_int),
@@ -135,16 +136,16 @@ class NativeMaster:
         return _pointer(array, ctype)
 
     def run(self, buffer: np.ndarray, progress: Callable[[int, int], bool] | None = None,
-            progress_every: int = 1000) -> RunResult:
-        """Step the initialized system from `buffer` to the stop time in one native call."""
+            progress_every: int = 1000, into: RecordBuffers | None = None) -> RunResult:
+        """Step the initialized system from `buffer` to the stop time in one native call; `into`:
+        arrays to record into (shared with a parent process that survives a crash of this one)."""
         loaded, layout = self.loaded, self.loaded.layout
         system = loaded.system
         experiment = system.config.experiment
         n_steps, accumulate = steps_of(experiment)
         decimation = system.config.record.decimation
-        rows = n_steps // decimation + 2
-        record = np.empty((rows, max(len(layout.record_slots), 1)))
-        record_time = np.empty(rows)
+        into = into or RecordBuffers.allocate(system)
+        record, record_time = into.record, into.record_time
         buffer = np.ascontiguousarray(buffer, dtype=np.float64)
         scratch = np.empty((2, max(buffer.size, 1)))
         for k, slave in enumerate(loaded.slaves):
@@ -173,6 +174,7 @@ class NativeMaster:
         callback = ProgressCallback(lambda step, total: int(bool(progress(step, total)))) if progress else ProgressCallback()
         run.progress = callback
         run.progress_every = progress_every
+        run.where = _pointer(into.where, c_double)
         self.library.cosim_loop_run(ctypes.byref(run))
         return self._result(run, record, record_time, buffer)
 

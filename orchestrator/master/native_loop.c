@@ -64,6 +64,7 @@ typedef struct {
     const double *limit_high;
     ProgressCallback progress;
     long progress_every;
+    double *where;            /* [component index, time] of the call under way: read after a crash */
     /* results */
     long steps_done;
     long rows_written;
@@ -176,6 +177,8 @@ EXPORT int cosim_loop_run(LoopRun *run) {
         if (timed) timed_from = now();
         for (int k = 0; k < run->n_components; k++) {
             LoopComponent *c = &run->components[run->order[k]];
+            run->where[0] = (double)run->order[k];
+            run->where[1] = t;
             gather_inputs(run, c, source, step > 0);
             int status = step_component(run, c, t, timed);
             if (status >= fmi2Discard) { /* a step not done (discard) ends a fixed-step run too */

@@ -63,3 +63,36 @@ def failure_reason(kind: int, component: str | None, signal: str | None, time: f
     if kind == 4:
         return f"cancelled at t = {time:.6g} s"
     return ""
+
+
+@dataclass
+class RecordBuffers:
+    """Where the compiled loop records: `record` (rows x signals), `record_time` (rows, NaN until
+    written) and `where` ([component index, time] of the FMU call under way; -1 before the loop)."""
+
+    record: np.ndarray
+    record_time: np.ndarray
+    where: np.ndarray
+
+    @staticmethod
+    def shape(system) -> tuple[int, int]:  # noqa: ANN001 (System)
+        from orchestrator.master.loaded import steps_of
+
+        n_steps, _ = steps_of(system.config.experiment)
+        return n_steps // system.config.record.decimation + 2, max(len(system.recorded), 1)
+
+    @classmethod
+    def allocate(cls, system, memory: np.ndarray | None = None) -> "RecordBuffers":  # noqa: ANN001
+        """Buffers for `system`'s run, in `memory` (float64, at least `size(system)` long) if given."""
+        rows, columns = cls.shape(system)
+        flat = np.empty(cls.size(system)) if memory is None else memory
+        buffers = cls(flat[: rows * columns].reshape(rows, columns), flat[rows * columns: rows * columns + rows],
+                      flat[rows * columns + rows: rows * columns + rows + 2])
+        buffers.record_time[:] = np.nan
+        buffers.where[:] = (-1.0, np.nan)
+        return buffers
+
+    @classmethod
+    def size(cls, system) -> int:  # noqa: ANN001
+        rows, columns = cls.shape(system)
+        return rows * columns + rows + 2

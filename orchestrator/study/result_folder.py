@@ -155,6 +155,9 @@ class ResultFolder:
         if exc_type is not None:
             shutil.rmtree(self.staging, ignore_errors=True)
             self._remove_created()
+            if issubclass(exc_type, OSError):  # a full disk, a folder made read-only meanwhile
+                raise SimulationError(f"--out {self.given}: the results could not be written "
+                                      f"({exc.strerror or exc}); nothing was changed there") from None
             return
         try:
             files = sorted(p.name for p in self.staging.iterdir())

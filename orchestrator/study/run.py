@@ -22,7 +22,8 @@ from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.loader import load_config
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, SimulationError
-from orchestrator.master import RunResult, Simulator
+from orchestrator.master import RunResult
+from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.provenance import git_revision, host, versions
 from orchestrator.study.interrupt import InterruptFlag
@@ -164,21 +165,21 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
 
 
 def _simulate(prepared: PreparedRun, master: str) -> tuple[RunResult, float]:
-    """The run's result and its wall time, s. Ctrl-C stops it within a progress interval and keeps the
-    series so far (status 'interrupted'); an FMU that fails before the first step is a failed run."""
+    """The run's result and its wall time, s. The FMUs run in a child process (`run_isolated`), so a
+    crash in one is a failed run with its series so far; Ctrl-C stops the run within a progress
+    interval and keeps the series (status 'interrupted'); an FMU that fails before the first step is
+    a failed run without a series."""
     started = time.perf_counter()
     bar = ProgressBar(sys.stderr, prepared.source.stem) if sys.stderr.isatty() else None
-    with InterruptFlag() as interrupt, Simulator(prepared.system) as simulator:
-        def progress(step: int, total: int) -> bool:
-            return interrupt.requested or bool(bar and bar(step, total))
+    with InterruptFlag() as interrupt:
         try:
-            result = simulator.run(master=master, progress=progress)
+            result = run_isolated(prepared.system, master,
+                                  progress=(lambda fraction: bar(int(1000 * fraction), 1000)) if bar else None,
+                                  interrupted=lambda: interrupt.requested)
         except SimulationError as e:  # failed before the first step: no time series to keep
             result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
                                values=np.empty((0, len(prepared.system.recorded))), status="failed",
                                reason=str(e), failure_time=prepared.config.experiment.start)
-        if interrupt.requested and result.status == "cancelled":
-            result.status, result.reason = "interrupted", f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s"
     if bar:
         bar.close()
     return result, time.perf_counter() - started
