@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from orchestrator import __version__
-from orchestrator.errors import CosimError
+from orchestrator.errors import CosimError, InputError
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -35,6 +35,9 @@ def _build(args: argparse.Namespace) -> int:
 def _validate(args: argparse.Namespace) -> int:
     from orchestrator.fmu.validate import validate
 
+    missing = [path for path in args.fmus if not Path(path).is_file()]
+    if missing:
+        raise InputError(f"{missing[0]}: FMU file not found" + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
     failed = 0
     for path in args.fmus:
         problems = validate(Path(path))
@@ -59,7 +62,7 @@ def _run(args: argparse.Namespace) -> int:
 def _export_ssp(args: argparse.Namespace) -> int:
     from orchestrator.study.ssp import export_ssp
 
-    out = export_ssp(args.config, args.out, args.set)
+    out = export_ssp(args.config, args.out, args.set, force=args.force)
     print(f"written: {out}")
     return 0
 
@@ -126,6 +129,7 @@ def parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export-ssp", help="write a run config as an SSP 1.0 System Structure Package")
     export.add_argument("config", help="run config (.yaml)")
     export.add_argument("out", help="the .ssp file to write")
+    export.add_argument("--force", action="store_true", help="replace an existing file")
     _add_set(export, "override a config value before exporting")
     export.set_defaults(func=_export_ssp)
     return p

@@ -458,3 +458,84 @@ def test_ctrl_c_stops_a_run_keeps_the_series_and_exits_130(target, fmus, tmp_pat
     series = pd.read_parquet(tmp_path / "stopped" / "timeseries.parquet")
     assert 0.0 < series["time"].iloc[-1] < 900.0
     assert json.loads((tmp_path / "stopped" / "run.json").read_text())["status"] == "interrupted"
+
+
+def test_export_ssp_does_not_replace_a_file_unasked(fmus, tmp_path, capsys, monkeypatch):
+    check(Case("export-existing", ["export-ssp", ISO, "keep.ssp"], 2, ["keep.ssp", "--force"], {"keep.ssp": "mine"}),
+          tmp_path, capsys, monkeypatch)
+    assert (tmp_path / "keep.ssp").read_text() == "mine"
+
+
+def test_validate_of_a_missing_file_is_bad_input(tmp_path, capsys, monkeypatch):
+    check(Case("validate-missing", ["validate", "none.fmu"], 2, ["none.fmu", "not found"]), tmp_path, capsys, monkeypatch)
+
+
+def test_a_full_disk_is_found_before_the_run(fmus, tmp_path, capsys, monkeypatch):
+    """The file system reports 1 MiB free: refused before the simulation, nothing written."""
+    import collections
+
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr("orchestrator.study.result_folder.shutil.disk_usage", lambda path: usage(2**30, 2**30, 2**20))
+    check(Case("disk-full", ["run", ISO, "--out", "full"], 2, ["--out full", "MiB free"]), tmp_path, capsys, monkeypatch)
+
+
+def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, capsys):
+    """A staging folder and an unpacked FMU of a process that no longer exists are removed by the
+    next run into the same folder; a live process's staging folder makes the run refuse instead."""
+    import tempfile
+
+    dead = 2**22 + 12345  # above the kernel's default pid_max: no such process
+    staging = tmp_path / f".out.staging-{dead}"
+    staging.mkdir()
+    (staging / "timeseries.parquet").write_text("half written")
+    unpacked = Path(tempfile.gettempdir()) / f"cosim-{dead}-road-abc"
+    unpacked.mkdir(exist_ok=True)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", ISO, *QUICK, "--out", "out"]) == 0
+    assert not staging.exists() and not unpacked.exists() and (tmp_path / "out" / ".cosim-result").is_file()
+
+    alive = tmp_path / f".busy.staging-{os.getppid()}"
+    alive.mkdir()
+    capsys.readouterr()
+    assert main(["run", ISO, *QUICK, "--out", "busy"]) == 2
+    assert "another cosim run" in capsys.readouterr().err and alive.exists() and not (tmp_path / "busy").exists()
+
+
+def test_a_scheduler_off_this_machine_without_tls_is_warned_about():
+    import io
+
+    from orchestrator.optimize.executors import check_executor_args
+
+    stream = io.StringIO()
+    check_executor_args(None, "tcp://10.1.2.3:8786", stream)
+    assert "neither on this machine nor TLS" in stream.getvalue()
+    for quiet in ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tls://10.1.2.3:8786"):
+        stream = io.StringIO()
+        check_executor_args(None, quiet, stream)
+        assert stream.getvalue() == "", quiet
+
+
+def test_ctrl_c_stops_an_optimization_with_one_line(fmus, tmp_path):
+    """SIGINT to the process group during a passive optimization: exit 130, one line saying how to
+    resume and no traceback from any worker; the archive then resumes."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    config = str(configs_dir() / "optimize" / "passive_track.yaml")
+    out = tmp_path / "opt"
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "optimize", config, "--out", str(out),
+                                "--set", "algorithm.n_gen=6", "--set", "algorithm.pop_size=4"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 90
+    while not (out / "state.json").exists() and time.time() < deadline:
+        time.sleep(0.1)
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and err.strip().count("\n") == 0 and "--resume" in err, err
+    resumed = subprocess.run([sys.executable, "-m", "orchestrator", "optimize", config, "--out", str(out), "--resume",
+                              "--set", "algorithm.n_gen=6", "--set", "algorithm.pop_size=4"], capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert json.loads((out / "state.json").read_text())["generation"] == 6

@@ -140,6 +140,17 @@ class ResultFolder:
                 return
             folder = folder.parent
 
+    def require_space(self, needed: int) -> None:
+        """InputError when the folder's file system has fewer than `needed` bytes free (an upper
+        bound of what the run will write), so a full disk is found before the simulation."""
+        assert self.staging is not None
+        free = shutil.disk_usage(self.staging).free
+        if free < needed:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self._remove_created()
+            raise InputError(f"--out {self.given}: {free / 2**20:.0f} MiB free there, and the run may write up to "
+                             f"{needed / 2**20:.0f} MiB; free some space or choose another place")
+
     def file(self, name: str) -> Path:
         assert self.staging is not None
         return self.staging / name

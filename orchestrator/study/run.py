@@ -22,7 +22,7 @@ from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.loader import load_config
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, SimulationError
-from orchestrator.master import RunResult
+from orchestrator.master import RecordBuffers, RunResult
 from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.provenance import git_revision, host, versions
@@ -134,6 +134,8 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
                      f"{prepared.loaded.origin(('experiment', 'stop'))}: experiment.stop")
     out = out or Path("results") / Path(config_path).stem
     with ResultFolder(out, overwrite=force) as folder:
+        rows, columns = RecordBuffers.shape(prepared.system)
+        folder.require_space(8 * rows * (columns + 1) + 2**20)  # the series uncompressed, plus the small files
         result, wall = _simulate(prepared, master)
         frame = result.frame()
         metrics, metrics_error = _metrics(prepared, result, frame)

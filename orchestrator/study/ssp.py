@@ -157,7 +157,8 @@ def _annotation(parent: ET.Element, payload: dict) -> None:
     ET.SubElement(annotation, _q(COSIM_NS, "Experiment")).text = json.dumps(payload, indent=1)
 
 
-def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[str] | None = None) -> Path:
+def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[str] | None = None,
+               force: bool = False) -> Path:
     """Write the run configuration `config_path` (with `--set` overrides) as an SSP 1.0 package."""
     from orchestrator.system import build_system  # the system layer sits above config
 
@@ -168,6 +169,10 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
         raise InputError(f"{out}: an SSP file name ends in .ssp")
     if not out.parent.is_dir():
         raise InputError(f"{out}: folder {out.parent} does not exist")
+    if out.exists() and not force:
+        raise InputError(f"{out}: exists; choose another name or pass --force to replace it")
+    if out.exists() and not out.is_file():
+        raise InputError(f"{out}: exists and is not a file")
     experiment = config.experiment
 
     connected_inputs = {link.target_name for link in system.links}
