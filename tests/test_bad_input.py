@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.cli import main
+from orchestrator.fmu.archive import remove_orphans
 from orchestrator.paths import configs_dir
 
 RUNS = configs_dir() / "runs"
@@ -480,8 +481,8 @@ def test_a_full_disk_is_found_before_the_run(fmus, tmp_path, capsys, monkeypatch
 
 
 def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, capsys):
-    """A staging folder and an unpacked FMU of a process that no longer exists are removed by the
-    next run into the same folder; a live process's staging folder makes the run refuse instead."""
+    """A staging folder of a process that no longer exists is removed by the next run into the same
+    folder, and its unpacked FMUs by the next process that unpacks one; a live process's staging folder makes the run refuse instead."""
     import tempfile
 
     dead = 2**22 + 12345  # above the kernel's default pid_max: no such process
@@ -492,7 +493,9 @@ def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, c
     unpacked.mkdir(exist_ok=True)
     monkeypatch.chdir(tmp_path)
     assert main(["run", ISO, *QUICK, "--out", "out"]) == 0
-    assert not staging.exists() and not unpacked.exists() and (tmp_path / "out" / ".cosim-result").is_file()
+    assert not staging.exists() and (tmp_path / "out" / ".cosim-result").is_file()
+    remove_orphans()  # what a process's first unpacking does (this test process unpacked long ago)
+    assert not unpacked.exists()
 
     alive = tmp_path / f".busy.staging-{os.getppid()}"
     alive.mkdir()
