@@ -148,6 +148,12 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # `cosim ... | head`: the reader left; nothing more to print
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as e:  # a path no check foresaw (a device, a link loop, a full disk)
+        if args.debug:
+            raise
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"error: {where}{e.strerror or e} (cosim {args.command} could not read or write it)", file=sys.stderr)
+        return 2
     except Exception as e:  # a fault of ours, not of the input: one line unless asked for more
         if args.debug:
             raise

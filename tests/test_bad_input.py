@@ -213,11 +213,12 @@ FOLDER_CASES = [
              files={"res/.cosim-result": json.dumps({"files": ["run.json"]}), "res/run.json": "{}"}),
     run_case("out-working-folder", "run", ISO, *QUICK, "--out", ".", "--force", says=["--out .", "working folder"],
              files={"keep.txt": "mine"}),
-    run_case("out-under-a-file", "run", ISO, *QUICK, "--out", "plain/sub", says=["--out plain/sub", "cannot write"],
+    run_case("out-under-a-file", "run", ISO, *QUICK, "--out", "plain/sub", says=["--out plain/sub", "plain is not a folder"],
              files={"plain": "a file"}),
     run_case("metrics-corrupt-parquet", "metrics", "res", says=["timeseries.parquet", "Parquet"],
              files={"res/config.yaml": (RUNS / "passive_iso_f.yaml").read_text().replace(
-                 "../", str(configs_dir()) + "/"), "res/timeseries.parquet": b"PAR1 not really"}),
+                 "../", str(configs_dir()) + "/"), "res/timeseries.parquet": b"PAR1 not really",
+                    "res/.cosim-result": json.dumps({"files": ["config.yaml", "timeseries.parquet"]})}),
     run_case("metrics-not-a-result-folder", "metrics", "res", says=["res", "no config.yaml"], files={"res/a": ""}),
 ]
 
@@ -239,7 +240,54 @@ OPTIMIZE_CASES = [
     run_case("resume-nothing-there", "optimize", ZDT1, "--out", "opt", "--resume", says=["--resume opt"]),
 ]
 
-CASES = CONFIG_CASES + ROAD_CASES + FMU_CASES + FOLDER_CASES + OPTIMIZE_CASES
+def _include_chain(depth: int) -> dict[str, str]:
+    chain = {"d0.yaml": f"include: {ISO}\n"}
+    chain.update({f"d{k}.yaml": f"include: d{k - 1}.yaml\n" for k in range(1, depth + 1)})
+    return chain
+
+
+BASE_OPTIMIZE = (f"base: {ISO}\nvariables: [{{name: k, lower: 50000, upper: 350000, drives: [susp.k_front]}}]\n"
+                 "objectives: [a_v]\n")
+SWEEP_CASES = [  # found by an adversarial sweep
+    run_case("include-chain-too-deep", "run", "d40.yaml", says=["include", "levels"], files=_include_chain(40)),
+    run_case("config-symlink-loop", "run", "loop1.yaml", says=["loop1.yaml"],
+             files=lambda: _links({"loop1.yaml": "loop2.yaml", "loop2.yaml": "loop1.yaml"})),
+    run_case("out-dangling-symlink", "run", ISO, *QUICK, "--out", "link", says=["--out link", "symbolic link"],
+             files=lambda: _links({"link": "nowhere"})),
+    run_case("tire-static-count", "run", ISO, "--set", "experiment.stop=3", "--set",
+             "metrics.tire_static=body.tire_fz_static_f*", says=["metrics.tire_static", "2 signals for 6"]),
+    run_case("seed-beyond-int32", "run", ISO, *QUICK, "--set", "seed=4294967297", says=["seed", "FMI Integer"]),
+    run_case("string-parameter-is-a-folder", "run", str(RUNS / "passive_track.yaml"), *QUICK, "--set",
+             "components.road.parameters.track_file=./sub", says=["track_file", "not a regular file"],
+             files={"sub/x": ""}),
+    run_case("optimize-out-is-a-file", "optimize", ZDT1, "--workers", "1", "--out", "afile",
+             says=["--out afile", "not a folder"], files={"afile": "mine"}),
+    run_case("optimize-out-under-a-file", "optimize", ZDT1, "--workers", "1", "--out", "afile/sub",
+             says=["--out afile/sub", "not a writable folder"], files={"afile": "mine"}),
+    run_case("export-ssp-unwritable", "export-ssp", ISO, "/proc/x.ssp", says=["/proc/x.ssp", "cannot write"]),
+    run_case("export-ssp-symlink", "export-ssp", ISO, "link.ssp", says=["link.ssp", "symbolic link"],
+             files=lambda: _links({"link.ssp": "nowhere.ssp"})),
+    run_case("optimize-base-too-short", "optimize", "o.yaml", says=["o.yaml", "experiment.stop", "2.59 s"],
+             files={"o.yaml": BASE_OPTIMIZE + "base_overrides: [experiment.stop=1.0]\n"}),
+    run_case("optimize-base-no-metrics", "optimize", "o.yaml", says=["o.yaml", "metrics.enabled"],
+             files={"o.yaml": BASE_OPTIMIZE + "base_overrides: [experiment.stop=3.0, metrics.enabled=false]\n"}),
+    run_case("optimize-range-outside-declared", "optimize", "o.yaml", says=["o.yaml", "declared range", "susp.k_front"],
+             files={"o.yaml": BASE_OPTIMIZE.replace("lower: 50000, upper: 350000", "lower: -1e9, upper: -1e8")}),
+    run_case("optimize-drives-a-string", "optimize", "o.yaml", says=["o.yaml", "road.mode", "String"],
+             files={"o.yaml": BASE_OPTIMIZE.replace("susp.k_front", "road.mode")}),
+    run_case("optimize-constraint-unknown-metric", "optimize", "o.yaml", says=["o.yaml", "nonexistent"],
+             files={"o.yaml": BASE_OPTIMIZE + "constraints: [{metric: nonexistent, max: 1}]\n"}),
+]
+
+
+def _links(links: dict[str, str]) -> dict[str, bytes]:
+    """Symbolic links made in the working folder (which materialize is called in); no files."""
+    for name, target in links.items():
+        os.symlink(target, name)
+    return {}
+
+
+CASES = CONFIG_CASES + ROAD_CASES + FMU_CASES + FOLDER_CASES + OPTIMIZE_CASES + SWEEP_CASES
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:

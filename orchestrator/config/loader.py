@@ -44,11 +44,14 @@ class LoadedConfig:
 # hundred bytes that expand to billions of nodes) before they cost memory or time.
 MAX_CONFIG_BYTES = 16 * 2**20
 MAX_CONFIG_NODES = 1_000_000
+MAX_INCLUDE_DEPTH = 32
 
 
 def read_yaml_mapping(path: Path, what: str = "configuration file") -> dict[str, Any]:
     """A YAML file whose top level is a mapping (an empty file is {}); InputError naming the file."""
     try:
+        if path.is_symlink() and not path.exists():
+            raise InputError(f"{path}: a symbolic link to nothing (or a loop of links)")
         if not path.is_file():
             raise InputError(f"{path}: {what} not found" if not path.exists() else
                              f"{path}: not a regular file; expected a YAML {what}")
@@ -165,7 +168,12 @@ def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]
 
 def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Origins]:
     """The file merged with its includes, and the origin of every key path of the result."""
-    path = path.resolve()
+    try:
+        path = path.resolve()
+    except (OSError, RuntimeError) as e:  # a symbolic-link loop
+        raise InputError(f"{path}: cannot resolve the path ({e})") from None
+    if len(stack) >= MAX_INCLUDE_DEPTH:
+        raise InputError(f"{stack[-1]}: include: more than {MAX_INCLUDE_DEPTH} levels of includes")
     if path in stack:
         cycle = " -> ".join(str(p) for p in (*stack, path))
         raise InputError(f"{stack[-1]}: include: cycle {cycle}")

@@ -15,6 +15,8 @@ from orchestrator.metrics.seat import minimum_duration, seat_metrics
 from orchestrator.metrics.tire_loads import tire_load_rms
 
 SUMMARY_KEYS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum")
+# every number of a run's metrics an optimizer may use as an objective or a constraint
+METRIC_NAMES = SUMMARY_KEYS + tuple(f"{m}{axis}" for m in ("crest_", "mtvv_") for axis in "xyz") + ("duration",)
 
 
 def _column(frame: pd.DataFrame, name: str, key: str) -> np.ndarray:
@@ -38,9 +40,12 @@ def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[st
     frame = pd.DataFrame(columns=recorded)
     for axis in "xyz":
         _column(frame, getattr(criteria.seat, axis), f"seat.{axis}")
-    _matching(frame, criteria.tire_forces, "tire_forces")
+    forces = _matching(frame, criteria.tire_forces, "tire_forces")
     if criteria.tire_static is not None:
-        _matching(frame, criteria.tire_static, "tire_static")
+        statics = _matching(frame, criteria.tire_static, "tire_static")
+        if len(statics) != len(forces):
+            raise InputError(f"metrics.tire_static: '{criteria.tire_static}' matches {len(statics)} signals for "
+                             f"{len(forces)} tire forces ('{criteria.tire_forces}'); expected one per force")
     needed = minimum_duration() + criteria.skip
     if duration < needed - 1e-9:
         raise InputError(f"{where}: the run lasts {duration:g} s; its metrics need at least {needed:.3g} s "
@@ -56,6 +61,10 @@ def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
     time = frame["time"].to_numpy()
     if time.size < 2:
         raise InputError("metrics: the time series has fewer than two samples")
+    if not np.all(np.diff(time) > 0.0):
+        raise InputError("metrics: the time column is not strictly increasing; not a series of 'cosim run'")
+    if time[-1] - time[0] <= criteria.skip:
+        raise InputError(f"metrics.skip: {criteria.skip:g} s leaves nothing of the {time[-1] - time[0]:g} s series")
     fs = 1.0 / float(np.median(np.diff(time)))
     static_rows = frame.iloc[0]
     kept = frame[time >= time[0] + criteria.skip - 1e-12]

@@ -12,6 +12,7 @@ front as an uninterrupted run. Nothing in a result folder is ever unpickled or i
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -187,6 +188,11 @@ def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> Stat
             raise InputError(f"--resume {out}: evaluations.sqlite is missing, and {STATE_FILE} records "
                              f"{state.evaluations} evaluations; the folder cannot be resumed")
         return state
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise InputError(f"--out {out}: exists and is not a folder")
+    blocking = next((a for a in out.parents if a.exists() or a.is_symlink()), None)
+    if blocking is not None and (not blocking.is_dir() or not os.access(blocking, os.W_OK | os.X_OK)):
+        raise InputError(f"--out {out}: cannot make the folder there ({blocking} is not a writable folder)")
     if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
         raise InputError(f"--out {out}: folder exists and is not empty (use --resume to continue it, or another folder)")
     return None  # a fresh folder: written only once the executor has started (see run_optimization)
@@ -236,7 +242,11 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     # scheduler, a worker that cannot load the problem) must not leave a half-made folder behind.
     executor = DaskExecutor(config, scheduler) if scheduler else LocalExecutor(config, workers or 2)
     if state is None:
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            executor.close()
+            raise InputError(f"--out {out}: cannot make the folder ({e.strerror})") from None
         if lock is None:
             lock = FolderLock(out, "--out")
             if (out / "config.yaml").exists():  # another run made the folder while the workers started

@@ -95,9 +95,39 @@ def check_design_targets(config: OptimizeConfig, system: System) -> None:
     slope test runs the same components), checked before anything runs."""
     for variable in config.variables:
         for target in variable.drives:
-            check_parameter_target(f"variables: '{variable.name}' drives", target, system)
+            where = f"variables: '{variable.name}' drives"
+            check_parameter_target(where, target, system)
+            check_variable_fits(where, variable, target, system)
     for target in config.slope.parameters:
         check_parameter_target("slope.parameters:", target, system)
+    from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run  # scipy.signal: once, here
+
+    experiment = system.config.experiment
+    if not system.config.metrics.enabled:
+        raise InputError(f"base {config.base}: metrics.enabled is false, but the objectives are the run's metrics")
+    try:
+        check_before_run(experiment.stop - experiment.start, system.config.metrics,
+                         [s.name for s in system.recorded], "the base run's experiment.stop")
+    except InputError as e:
+        raise InputError(f"base {config.base}: {e}") from None
+    known = set(SLOPE_METRICS) | set(METRIC_NAMES)
+    for name in [*config.objectives, *(c.metric for c in config.constraints)]:
+        if name not in known:
+            raise InputError(f"objectives/constraints: unknown metric '{name}'{did_you_mean(name, known)}; "
+                             f"known: {', '.join(sorted(known))}")
+
+
+def check_variable_fits(where: str, variable, target: str, system: System) -> None:  # noqa: ANN001
+    """The variable's range lies inside the declared range of the Real parameter it drives."""
+    component, parameter = target.split(".")
+    declared = system.components[system.index(component)].fmu.variables[parameter]
+    if declared.type != "Real":
+        raise InputError(f"{where} '{target}': a {declared.type} parameter; a design variable drives Real ones")
+    low = float(declared.min) if declared.min is not None else -float("inf")
+    high = float(declared.max) if declared.max is not None else float("inf")
+    if variable.lower < low or variable.upper > high:
+        raise InputError(f"{where} '{target}': the range [{variable.lower:g}, {variable.upper:g}] leaves the "
+                         f"declared range [{low:g}, {high:g}] of {target}")
 
 
 class CosimEvaluator:

@@ -14,6 +14,7 @@ import re
 import signal
 import socket
 import sys
+import threading
 import time
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, TextIO
@@ -72,7 +73,15 @@ class _Worker:
         self.connection, child = context.Pipe()
         self.process = context.Process(target=_worker_main, args=(config_json, child), daemon=True,
                                        name=f"cosim-worker-{number}")
-        self.process.start()
+        # started with SIGINT ignored, which the new interpreter inherits: a Ctrl-C while it imports
+        # (before _worker_main runs) must not print its traceback; the parent handles Ctrl-C
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:
+            self.process.start()
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, previous)
         child.close()
         self.task: tuple[int, np.ndarray, float] | None = None  # (index, design, started)
         self.stop_asked = False

@@ -55,9 +55,22 @@ def written_files(path: Path) -> list[str] | None:
 
 
 def foreign_files(path: Path) -> list[str]:
-    """Entries of `path` that its marker does not list (all of them if it has none)."""
+    """Entries of `path` that are not regular files its marker lists (cosim writes only files, never
+    folders or links, so anything else is the user's)."""
     written = set(written_files(path) or []) | {MARKER}
-    return sorted(p.name for p in path.iterdir() if p.name not in written)
+    return sorted(p.name for p in path.iterdir()
+                  if p.name not in written or p.is_symlink() or not p.is_file())
+
+
+def add_written_file(path: Path, name: str) -> None:
+    """Record in result folder `path`'s marker that cosim wrote file `name` there."""
+    files = written_files(path) or []
+    if name not in files:
+        marker = json.loads((path / MARKER).read_text())
+        marker["files"] = sorted([*files, name])
+        tmp = path / f".{MARKER}.tmp"
+        tmp.write_text(json.dumps(marker) + "\n")
+        os.replace(tmp, path / MARKER)
 
 
 class ResultFolder:
@@ -80,8 +93,13 @@ class ResultFolder:
 
     def _check_target(self) -> None:
         path, given = self.path, self.given
+        if path.is_symlink():
+            raise InputError(f"--out {given}: is a symbolic link; give the folder itself")
         if path.exists() and not path.is_dir():
             raise InputError(f"--out {given}: exists and is not a folder")
+        blocking = next((a for a in path.parents if a.exists() or a.is_symlink()), None)
+        if blocking is not None and not blocking.is_dir():
+            raise InputError(f"--out {given}: {blocking} is not a folder")
         if not path.is_dir() or not any(path.iterdir()):
             return
         if written_files(path) is None:

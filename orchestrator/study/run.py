@@ -27,7 +27,7 @@ from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.provenance import git_revision, host, versions
 from orchestrator.study.interrupt import InterruptFlag
-from orchestrator.study.result_folder import ResultFolder
+from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
 from orchestrator.system import System, build_system
 
 PROGRESS_AFTER_SECONDS = 2.0
@@ -208,6 +208,11 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
     for needed in (config_file, series):
         if not needed.is_file():
             raise InputError(f"{folder}: no {needed.name} (is this a result folder of 'cosim run'?)")
+    if written_files(folder) is None:
+        raise InputError(f"{folder}: not a result folder of cosim (no .cosim-result marker); nothing written")
+    target = folder / "metrics.json"
+    if target.is_symlink() or (target.exists() and not target.is_file()):
+        raise InputError(f"{target}: exists and is not a file cosim wrote; nothing written")
     loaded = load_config(config_file, overrides)
     config = parse_run_config(loaded)
     try:
@@ -217,10 +222,14 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
     if "time" not in frame.columns:
         raise InputError(f"{series}: no 'time' column; expected the time series of 'cosim run'")
     metrics = evaluate(frame, config.metrics)
-    target = folder / "metrics.json"
-    tmp = target.with_name(".metrics.json.tmp")
-    tmp.write_text(json.dumps(metrics, indent=2) + "\n")
-    os.replace(tmp, target)
+    tmp = folder / f".metrics.json.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+        os.replace(tmp, target)
+        add_written_file(folder, target.name)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise InputError(f"{target}: cannot write ({e.strerror}); nothing changed") from None
     for line in metric_lines(metrics):
         print(line, file=stream)
     print(f"  written: {target}", file=stream)

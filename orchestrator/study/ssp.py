@@ -169,6 +169,8 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
         raise InputError(f"{out}: an SSP file name ends in .ssp")
     if not out.parent.is_dir():
         raise InputError(f"{out}: folder {out.parent} does not exist")
+    if out.is_symlink():
+        raise InputError(f"{out}: is a symbolic link; give the file itself")
     if out.exists() and not force:
         raise InputError(f"{out}: exists; choose another name or pass --force to replace it")
     if out.exists() and not out.is_file():
@@ -261,8 +263,12 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
     members: list[tuple[str, bytes | Path]] = [(SSD_MEMBER, _write_xml(root)), (SSV_MEMBER, _write_xml(ssv))]
     members += [(f"resources/{c.name}.fmu", c.fmu.path) for c in system.components]
     members += sorted(files.items())
-    handle, temporary = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    except OSError as e:
+        raise InputError(f"{out}: cannot write in {out.parent} ({e.strerror})") from None
     os.close(handle)
+    os.chmod(temporary, 0o644 & ~_umask())
     try:
         with zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             for name, content in members:
@@ -271,10 +277,19 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
                 info.external_attr = 0o644 << 16
                 zf.writestr(info, content if isinstance(content, bytes) else content.read_bytes())
         os.replace(temporary, out)
+    except OSError as e:
+        Path(temporary).unlink(missing_ok=True)
+        raise InputError(f"{out}: cannot write ({e.strerror}); nothing changed") from None
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
     return out
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 # ---- read --------------------------------------------------------------------------------------

@@ -79,12 +79,19 @@ def _check_parameter(component: Component, name: str, value: Any, where: str) ->
     elif kind in ("Integer", "Enumeration"):
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{where}: {value!r} is not an integer (Integer parameter)")
+        if not -2**31 <= value < 2**31:  # fmi2Integer is a 32-bit int
+            raise InputError(f"{where}: {value} does not fit an FMI Integer (-2147483648 to 2147483647)")
     elif kind == "Boolean":
         if not isinstance(value, bool):
             raise InputError(f"{where}: {value!r} is not true or false (Boolean parameter)")
     elif kind == "String":
         if not isinstance(value, str):
             raise InputError(f"{where}: {value!r} is not text (String parameter)")
+        if "\0" in value:
+            raise InputError(f"{where}: {value!r} holds a NUL character")
+        if value and os.path.exists(value) and not os.path.isfile(value):  # an FMU would block on a FIFO
+            raise InputError(f"{where}: '{value}' is not a regular file (a folder, a device or a pipe); "
+                             "expected a data file")
     if kind in ("Real", "Integer"):
         low = float(variable.min) if variable.min is not None else None
         high = float(variable.max) if variable.max is not None else None
@@ -108,7 +115,7 @@ def _components(config: RunConfig, loaded: LoadedConfig) -> list[Component]:
         seed_variable = fmu.variables.get("seed")
         if (config.seed is not None and seed_variable is not None and seed_variable.causality == "parameter"
                 and "seed" not in spec.parameters):
-            component.parameters["seed"] = config.seed
+            component.parameters["seed"] = _check_parameter(component, "seed", config.seed, _origin(loaded, "seed"))
         components.append(component)
     return components
 
