@@ -256,6 +256,7 @@ SWEEP_CASES = [  # found by an adversarial sweep
              files=lambda: _links({"link": "nowhere"})),
     run_case("tire-static-count", "run", ISO, "--set", "experiment.stop=3", "--set",
              "metrics.tire_static=body.tire_fz_static_f*", says=["metrics.tire_static", "2 signals for 6"]),
+    run_case("stop-boolean", "run", ISO, "--set", "experiment.stop=true", says=["experiment.stop", "not a boolean"]),
     run_case("seed-beyond-int32", "run", ISO, *QUICK, "--set", "seed=4294967297", says=["seed", "FMI Integer"]),
     run_case("string-parameter-is-a-folder", "run", str(RUNS / "passive_track.yaml"), *QUICK, "--set",
              "components.road.parameters.track_file=./sub", says=["track_file", "not a regular file"],

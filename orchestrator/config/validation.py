@@ -12,7 +12,7 @@ import types
 import typing
 from typing import Any, Callable, TypeVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.errors import InputError, did_you_mean
@@ -25,6 +25,16 @@ class Strict(BaseModel):
     infinity where a number is expected (a limit of [.nan, .nan] must not switch a check off)."""
 
     model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_boolean_for_a_number(cls, value: Any, info: ValidationInfo) -> Any:
+        """pydantic would read `stop: true` as 1.0; a number field takes numbers only."""
+        if isinstance(value, bool) and info.field_name is not None:
+            annotation = _model_in(cls.model_fields[info.field_name].annotation)
+            if annotation in (int, float):
+                raise ValueError("expected a number, not a boolean")
+        return value
 
 
 def _model_in(annotation: Any) -> Any:
