@@ -235,8 +235,8 @@ def test_table2_actuator_length_and_clearance(lib, alpha_deg, length, clearance)
 
 
 def test_motion_ratio_at_mean_angle(body):
-    """Data pack section 1.1: l = 1.049 m, dl/dalpha = -0.475 m/rad, dz_hub/dalpha = 1.002 m/rad
-    at -6.13 deg, so the actuator carries about 2.11 x the vertical wheel force."""
+    """Thesis Table 2 and the actuator fit (docs/data-sources.md): l = 1.049 m, dl/dalpha = -0.475 m/rad,
+    dz_hub/dalpha = 1.002 m/rad at -6.13 deg, so the actuator carries about 2.11 x the vertical wheel force."""
     alpha = math.radians(-6.13)
     l, dl = body.actuator(alpha)
     dz = body.params["arm_length"] * math.cos(alpha)
@@ -493,7 +493,7 @@ FREE_FLIGHT = {"drive_damping": 0.0, "drive_integral_gain": 0.0, "rolling_resist
 
 def test_fmu_free_flight_conserves_energy_and_angular_momentum_with_fmpy(fmus):
     """The FMU's own `energy` and `angmom_*` outputs, 10 s of free flight under fmpy's master (no tire,
-    actuator or drive force, gravity on): both conserved within 0.5 % (issue 2; they check the whole
+    actuator or drive force, gravity on): both conserved within 0.5 % (they check the whole
     mass matrix)."""
     from tests.fmu_io import simulate
     names = ["energy", "angmom_x", "angmom_y", "angmom_z"]

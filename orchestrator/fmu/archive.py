@@ -22,6 +22,7 @@ from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
 
 from orchestrator.errors import InputError
+from orchestrator.folders import process_alive
 from orchestrator.fmu.build import platform_folder, shared_library_suffix
 
 
@@ -156,14 +157,8 @@ def remove_orphans() -> None:
     """Remove the unpacked FMUs and SSPs of cosim processes that no longer run (killed ones)."""
     for folder in Path(tempfile.gettempdir()).glob(f"{TEMP_PREFIX}*-*"):
         pid = folder.name[len(TEMP_PREFIX):].split("-", 1)[0]
-        if not pid.isdigit() or int(pid) == os.getpid() or not folder.is_dir():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:
+        if pid.isdigit() and int(pid) != os.getpid() and folder.is_dir() and not process_alive(int(pid)):
             shutil.rmtree(folder, ignore_errors=True)
-        except PermissionError:
-            continue
 
 
 def unpack(fmu: Path) -> UnpackedFmu:

@@ -66,7 +66,6 @@ def run_isolated(system: System, master: str = "native",
     sender.close()
     experiment = system.config.experiment
     span = experiment.stop - experiment.start
-    message = None
     try:
         message = _wait(process, receiver, buffers, experiment, span, progress, interrupted)
     finally:

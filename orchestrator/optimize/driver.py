@@ -12,7 +12,6 @@ front as an uninterrupted run. Nothing in a result folder is ever unpickled or i
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -28,7 +27,7 @@ from pymoo.problems.static import StaticProblem
 
 from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.errors import InputError
-from orchestrator.folder_lock import LOCK_NAME, FolderLock
+from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
 from orchestrator.optimize.archive import Archive
 from orchestrator.optimize.evaluation import build_base_system, check_design_targets
 from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
@@ -188,11 +187,7 @@ def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> Stat
             raise InputError(f"--resume {out}: evaluations.sqlite is missing, and {STATE_FILE} records "
                              f"{state.evaluations} evaluations; the folder cannot be resumed")
         return state
-    if out.is_symlink() or (out.exists() and not out.is_dir()):
-        raise InputError(f"--out {out}: exists and is not a folder")
-    blocking = next((a for a in out.parents if a.exists() or a.is_symlink()), None)
-    if blocking is not None and (not blocking.is_dir() or not os.access(blocking, os.W_OK | os.X_OK)):
-        raise InputError(f"--out {out}: cannot make the folder there ({blocking} is not a writable folder)")
+    refuse_unusable_folder(out, "--out")
     if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
         raise InputError(f"--out {out}: folder exists and is not empty (use --resume to continue it, or another folder)")
     return None  # a fresh folder: written only once the executor has started (see run_optimization)

@@ -21,18 +21,9 @@ import yaml
 
 from orchestrator import __version__
 from orchestrator.errors import InputError, SimulationError
+from orchestrator.folders import process_alive, refuse_unusable_folder
 
 MARKER = ".cosim-result"
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 @contextmanager
@@ -93,13 +84,7 @@ class ResultFolder:
 
     def _check_target(self) -> None:
         path, given = self.path, self.given
-        if path.is_symlink():
-            raise InputError(f"--out {given}: is a symbolic link; give the folder itself")
-        if path.exists() and not path.is_dir():
-            raise InputError(f"--out {given}: exists and is not a folder")
-        blocking = next((a for a in path.parents if a.exists() or a.is_symlink()), None)
-        if blocking is not None and not blocking.is_dir():
-            raise InputError(f"--out {given}: {blocking} is not a folder")
+        refuse_unusable_folder(Path(given), "--out")
         if not path.is_dir() or not any(path.iterdir()):
             return
         if written_files(path) is None:
@@ -130,7 +115,7 @@ class ResultFolder:
             parent.mkdir(parents=True, exist_ok=True)
             with _locked(parent):
                 for staging, pid in self._stagings():
-                    if pid != os.getpid() and _alive(pid):
+                    if pid != os.getpid() and process_alive(pid):
                         raise InputError(f"--out {self.given}: another cosim run (process {pid}) is writing "
                                          "this folder; wait for it or choose another folder")
                     shutil.rmtree(staging, ignore_errors=True)  # left by a run that was killed
