@@ -83,6 +83,8 @@ CONFIG_CASES = [
     set_case("step-nan", "experiment.step=.nan", says=["experiment.step", "finite"]),
     set_case("step-zero", "experiment.step=0", says=["experiment.step", "greater than 0"]),
     set_case("step-negative", "experiment.step=-0.001", says=["experiment.step"]),
+    run_case("start-1e12-step-too-fine", "run", ISO, "--set", "experiment.start=1e12", "--set",
+             "experiment.stop=1.00000000006e12", says=["--set", "step 0.001 s is too fine", "at least 0.909 s"]),
     set_case("stop-1e9", "experiment.stop=1e9", says=["experiment.stop", "GiB", "record.decimation"]),
     run_case("stop-before-start", "run", ISO, "--set", "experiment.start=5", "--set", "experiment.stop=4",
              says=["experiment", "must be after start"]),
@@ -107,6 +109,8 @@ CONFIG_CASES = [
     set_case("tire-radius-zero", "components.tire.parameters.unloaded_radius=0", says=["unloaded_radius", "range"]),
     set_case("tire-friction-zero", "components.tire.parameters.friction=0", says=["friction", "range"]),
     set_case("fmu-file-missing", "components.tire.fmu=/nonexistent/tire.fmu", says=["/nonexistent/tire.fmu", "not found"]),
+    run_case("connection-two-wildcards", "run", "c.yaml", says=["c.yaml: connections.", "one '*' on each side"],
+             files={"c.yaml": yaml_run("connections: [{from: body.hub_z_*_*, to: tire.hub_z_*}]\n")}),
     run_case("connection-malformed", "run", "c.yaml", says=["c.yaml", "connections", "COMPONENT.VARIABLE"],
              files={"c.yaml": yaml_run("connections: [{from: body, to: tire.hub_z_fl}]\n")}),
     run_case("connection-unknown-variable", "run", "c.yaml", says=["body.hub_zz_fl", "did you mean"],
@@ -133,6 +137,8 @@ ROAD_CASES = [
     run_case("road-csv-nan", *ROAD, says=["road.csv:3", "'nan'", "finite"], files={"road.csv": "x,z\n0,0\n1,nan\n2,0\n"}),
     run_case("road-csv-text", *ROAD, says=["road.csv:3", "'bump'"], files={"road.csv": "x,z\n0,0\n1,bump\n2,0\n"}),
     run_case("road-csv-missing", *ROAD, says=["road.csv", "cannot open"]),
+    run_case("road-csv-nul-byte", *ROAD, says=["road.csv:3", "NUL byte in column 4"],
+             files={"road.csv": b"x,z\n0,0\n1,0\x00\n2,0\n"}),
 ]
 
 

@@ -184,6 +184,7 @@ def test_direct_feedthrough_cycle_is_reported_with_the_cycle(tmp_path, fmus):
     message = error_of(path)
     assert "direct-feedthrough cycle" in message
     assert "tire.deflection_" in message and "-> road.hub_x_" in message and "-> tire.road_" in message
+    assert f"{path}: connections." in message  # the file and the connection that closes the loop
 
 
 def test_missing_fmu_file(tmp_path):

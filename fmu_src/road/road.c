@@ -439,19 +439,37 @@ static int csv_split(CsvReader *r, char *text, char *err, size_t err_len)
     }
 }
 
+/* One line into r->buf without its newline: 1, end of file: 0, error: -1 (too long, or a NUL byte,
+ * which fgets cannot tell from the end of the line). */
+static int csv_read_line(CsvReader *r, char *err, size_t err_len)
+{
+    size_t len = 0;
+    int c;
+    while ((c = getc(r->file)) != EOF && c != '\n') {
+        if (c == '\0')
+            return fail(err, err_len, "%s:%d: a NUL byte in column %zu; expected a text (CSV) file", r->path,
+                        r->line + 1, len + 1);
+        if (len + 1 >= sizeof r->buf)
+            return fail(err, err_len, "%s:%d: line longer than %d characters", r->path, r->line + 1,
+                        CSV_MAX_LINE - 2);
+        r->buf[len++] = (char)c;
+    }
+    if (c == EOF && len == 0) return 0;
+    r->buf[len] = '\0';
+    r->line++;
+    return 1;
+}
+
 /* Next record: 1, end of file: 0, error: -1. */
 static int csv_next(CsvReader *r, char *err, size_t err_len)
 {
-    while (fgets(r->buf, sizeof r->buf, r->file)) {
-        r->line++;
-        if (!strchr(r->buf, '\n') && !feof(r->file))
-            return fail(err, err_len, "%s:%d: line longer than %d characters", r->path, r->line,
-                        CSV_MAX_LINE - 2);
+    int got;
+    while ((got = csv_read_line(r, err, err_len)) == 1) {
         char *text = trim(r->buf);
         if (text[0] == '\0' || text[0] == '#') continue;
         return csv_split(r, text, err, err_len) ? -1 : 1;
     }
-    return 0;
+    return got;
 }
 
 /* Does the current record equal the comma-separated names in `header`?  (No strtok: it keeps

@@ -61,12 +61,17 @@ class Experiment(Strict):
         span = self.stop - self.start
         if self.step > span:
             raise ValueError(f"step {self.step} is larger than the simulated time {span}")
+        latest = max(abs(self.start), abs(self.stop))
+        if self.step < 2.0**-40 * latest:  # fewer than 4096 representable times per step
+            raise ValueError(f"step {self.step:g} s is too fine for times near {latest:g} s: a double resolves "
+                             f"{latest * 2.0**-52:.3g} s there; expected a step of at least "
+                             f"{2.0**-40 * latest:.3g} s, or a start nearer 0")
         steps = span / self.step
         if not self.cross_check and abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             whole = max(1, math.floor(steps))
             raise ValueError(f"stop - start = {span:g} s is {steps:.6g} steps of {self.step:g} s, not a whole "
-                             f"number; expected e.g. stop {self.start + whole * self.step:g} or "
-                             f"{self.start + (whole + 1) * self.step:g}, or a step that divides {span:g} s")
+                             f"number; expected e.g. stop {self.start + whole * self.step:.15g} or "
+                             f"{self.start + (whole + 1) * self.step:.15g}, or a step that divides {span:g} s")
         for signal, (low, high) in self.limits.items():
             if not low < high:
                 raise ValueError(f"limits.{signal}: [{low:g}, {high:g}]; expected [low, high] with low < high")
@@ -137,7 +142,7 @@ def parse_run_config(loaded: LoadedConfig) -> RunConfig:
         try:
             expand_wheels(connection)
         except ValueError as e:
-            raise InputError(f"{loaded.origin(('connections',))}: connections.{k}: {e}") from None
+            raise InputError(f"{loaded.origin(('connections', str(k)))}: connections.{k}: {e}") from None
     return config
 
 

@@ -91,7 +91,8 @@ def explain(error: dict, model: type[BaseModel], where: str | None = None) -> st
                 + (f"; expected one of {', '.join(options)}" if options else ""))
     value = error.get("input")
     shown = "" if kind == "missing" or isinstance(value, (dict, list)) else f" (found {value!r})"
-    return f"{where}: {error['msg']}{shown}"
+    message = error["msg"].removeprefix("Value error, ")  # a check of ours words its own message
+    return f"{where}: {message}{shown}"
 
 
 def validated(model: type[Model], data: dict[str, Any], origin: str | Callable[[dict], str],
@@ -109,10 +110,11 @@ def validated(model: type[Model], data: dict[str, Any], origin: str | Callable[[
 
 def error_origin(loaded: LoadedConfig, error: dict) -> str:
     """The file (or `--set`) to name for an error in a merged config: the one that wrote the key; for a
-    check across keys (a value_error), the main file if it wrote any of them."""
+    check across keys (a value_error), the main file if it wrote any of them, and `--set` if one did."""
     loc = tuple(str(p) for p in error["loc"])
     if error["type"] == "value_error":
-        written = [o for p, o in loaded.origins.items() if p[: len(loc)] == loc]
-        if str(loaded.path) in written:
-            return str(loaded.path)
+        written = {o for p, o in loaded.origins.items() if p[: len(loc)] == loc}
+        named = [o for o in (str(loaded.path), "--set") if o in written]
+        if named:
+            return " with ".join(named)
     return loaded.origin(loc)

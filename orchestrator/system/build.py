@@ -37,6 +37,7 @@ class Link:
     target: int
     target_name: str
     target_vr: int
+    origin: str = ""  # the file and key that wrote the connection, for messages
 
 
 @dataclass(frozen=True)
@@ -176,7 +177,7 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
             if target in fed:
                 raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
             fed[target] = source
-            links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference))
+            links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference, where))
     return links
 
 
@@ -192,10 +193,12 @@ def feedthrough_order(system: list[Component], links: list[Link]) -> list[int]:
         deps = dependencies[link.source].get(output)
         if deps is not None and not deps:
             continue  # the source's value does not depend on its inputs: no ordering needed
+        label = f"{link.source_name} -> {link.target_name} ({link.origin})" if link.origin else \
+            f"{link.source_name} -> {link.target_name}"
         if link.source == link.target:
-            raise InputError(f"direct-feedthrough cycle: {link.source_name} -> {link.target_name}")
+            raise InputError(f"direct-feedthrough cycle: {label}")
         edges[link.target].add(link.source)
-        labels[(link.source, link.target)] = f"{link.source_name} -> {link.target_name}"
+        labels[(link.source, link.target)] = label
     order: list[int] = []
     state: dict[int, str] = {}
 
