@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 import sys
+import time
 from importlib import metadata
+from pathlib import Path
 
 from orchestrator import __version__
 from orchestrator.paths import project_root
@@ -41,3 +44,14 @@ def versions() -> dict[str, str | None]:
 
 def host() -> dict[str, str]:
     return {"platform": platform.platform(), "machine": platform.machine(), "node": platform.node()}
+
+
+def process_start_time() -> float | None:
+    """time.time() at which this process started (from /proc on Linux, to 10 ms), or None elsewhere."""
+    try:
+        after_name = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        ticks = int(after_name[19])  # field 22, starttime, in clock ticks after boot
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return time.time() - uptime + ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None

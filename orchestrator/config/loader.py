@@ -23,6 +23,21 @@ from orchestrator.errors import InputError, did_you_mean
 
 Origins = dict[tuple[str, ...], str]
 
+# libyaml's parser and emitter where PyYAML was built with it (about 10x faster than the pure-Python
+# ones, which would cost a run 0.3 s of start-up); the same safe tag set either way.
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def load_yaml(text: str) -> Any:
+    """`yaml.safe_load`, with libyaml where available."""
+    return yaml.load(text, Loader=_YAML_LOADER)  # noqa: S506 (a safe loader)
+
+
+def dump_yaml(data: Any) -> str:
+    """`yaml.safe_dump(data, sort_keys=False)`, with libyaml where available."""
+    return yaml.dump(data, Dumper=_YAML_DUMPER, sort_keys=False)
+
 
 @dataclass
 class LoadedConfig:
@@ -73,7 +88,7 @@ def yaml_mapping(text: str, name: str) -> dict[str, Any]:
     """`text` parsed as YAML whose top level is a mapping, its expanded size bounded; `name` says
     where it came from in errors."""
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as e:
         raise InputError(f"{name}: not valid YAML: {e}") from None
     bound_size(data, name)
@@ -205,7 +220,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(keys):
         raise InputError(f"--set {text}: empty key in '{key}'")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = load_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
     bound_size(value, f"--set {key}")

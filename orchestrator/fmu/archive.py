@@ -23,7 +23,7 @@ from fmpy.model_description import ModelDescription
 
 from orchestrator.errors import InputError
 from orchestrator.folders import process_alive
-from orchestrator.fmu.build import platform_folder, shared_library_suffix
+from orchestrator.fmu.binaries import platform_folder, shared_library_suffix
 
 
 def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:

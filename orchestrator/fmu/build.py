@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import platform
 import shutil
 import subprocess
 import tempfile
@@ -22,6 +21,7 @@ from orchestrator.config.vehicle import vehicle_file
 from orchestrator.errors import BuildError, InputError, did_you_mean
 from orchestrator.fmu import codegen, model_table
 from orchestrator.fmu.model_table import ModelTable, load_table
+from orchestrator.fmu.binaries import find_compiler, platform_folder, shared_library_suffix
 from orchestrator.paths import fmu_out_dir, fmu_src_dir, project_root
 
 CFLAGS = ["-O2", "-Wall", "-Wextra", "-Werror", "-fvisibility=hidden", "-fPIC", "-shared", "-static-libgcc"]
@@ -33,33 +33,6 @@ class BuildResult:
     name: str
     path: Path
     rebuilt: bool
-
-
-def platform_folder() -> str:
-    """FMI 2.0 binaries folder for this machine."""
-    system = platform.system()
-    bits = "64" if platform.architecture()[0] == "64bit" else "32"
-    if system == "Linux":
-        return f"linux{bits}"
-    if system == "Darwin":
-        return "darwin64"
-    return f"win{bits}"
-
-
-def shared_library_suffix() -> str:
-    return {"Linux": ".so", "Darwin": ".dylib"}.get(platform.system(), ".dll")
-
-
-def find_compiler() -> str:
-    """Path of the C compiler ($CC or gcc); InputError (exit 2) when there is none."""
-    name = os.environ.get("CC", "gcc")
-    path = shutil.which(name)
-    if path is None:
-        raise InputError(
-            f"no C compiler found: '{name}' is not on PATH (install gcc, e.g. 'apt-get install gcc', "
-            f"or set CC to a compiler)"
-        )
-    return path
 
 
 def model_folders(src: Path | None = None) -> list[Path]:

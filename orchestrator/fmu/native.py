@@ -10,7 +10,7 @@ import tempfile
 from pathlib import Path
 
 from orchestrator.errors import BuildError
-from orchestrator.fmu.build import find_compiler, shared_library_suffix
+from orchestrator.fmu.binaries import find_compiler, shared_library_suffix
 from orchestrator.paths import fmu_src_dir, project_root
 
 _loaded: dict[Path, ctypes.CDLL] = {}

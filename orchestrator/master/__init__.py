@@ -8,6 +8,7 @@ steps with the compiled loop (`master="native"`, default) or the Python referenc
 
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from orchestrator.master.loaded import LoadedSystem
@@ -32,13 +33,17 @@ class Simulator:
         """One run from the start time to the stop time; `parameters` override the configured ones;
         `into`: where the compiled loop records (see `RecordBuffers`)."""
         buffer = self.loaded.initialize(parameters)
-        if master == "reference":
-            return run_reference(self.loaded, buffer, progress=progress)
-        if master != "native":
+        if master not in ("native", "reference"):
             raise ValueError(f"master must be 'native' or 'reference', not {master!r}")
-        if self._native is None:
+        if master == "native" and self._native is None:
             self._native = NativeMaster(self.loaded)
-        return self._native.run(buffer, progress=progress, into=into)
+        loop_started = time.time()
+        if master == "reference":
+            result = run_reference(self.loaded, buffer, progress=progress)
+        else:
+            result = self._native.run(buffer, progress=progress, into=into)
+        result.loop_started = loop_started
+        return result
 
     def close(self) -> None:
         self.loaded.close()

@@ -53,10 +53,12 @@ def _child(system: System, master: str, memory: mmap.mmap, connection) -> None: 
 
 def run_isolated(system: System, master: str = "native",
                  progress: Callable[[float], None] | None = None,
-                 interrupted: Callable[[], bool] = lambda: False) -> RunResult:
+                 interrupted: Callable[[], bool] = lambda: False,
+                 while_running: Callable[[], None] | None = None) -> RunResult:
     """The run's result; a crash of the child is a failed run (status 'failed', the FMU, the signal
     and the time in the reason) with the series recorded up to it. `progress(fraction)` is called
-    about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT)."""
+    about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT).
+    `while_running()` is called once the child has started (work of the parent's that can overlap the run)."""
     memory = mmap.mmap(-1, 8 * RecordBuffers.size(system))
     buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
     context = mp.get_context("fork")
@@ -64,6 +66,8 @@ def run_isolated(system: System, master: str = "native",
     process = context.Process(target=_child, args=(system, master, memory, sender), name="cosim-run")
     process.start()
     sender.close()
+    if while_running:
+        while_running()
     experiment = system.config.experiment
     span = experiment.stop - experiment.start
     try:

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @dataclass
@@ -24,6 +27,7 @@ class RunResult:
     timed_loop_seconds: float | None = None
     step_seconds: dict[str, float] = field(default_factory=dict)  # per component, inside fmi2DoStep
     call_seconds: dict[str, float] = field(default_factory=dict)  # per component, set + step + get
+    loop_started: float | None = None  # time.time() when the first step began (the FMUs set up)
 
     @property
     def ok(self) -> bool:
@@ -31,6 +35,8 @@ class RunResult:
 
     def frame(self) -> pd.DataFrame:
         """A DataFrame with a `time` column and one column per recorded signal."""
+        import pandas as pd
+
         return pd.DataFrame(np.column_stack([self.time, self.values]), columns=["time", *self.columns])
 
     def signal(self, name: str) -> np.ndarray:

@@ -5,18 +5,21 @@ from __future__ import annotations
 
 import fnmatch
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 
 from orchestrator.config.schema import MetricsConfig
 from orchestrator.errors import InputError
 from orchestrator.metrics.directive import directive_2002_44
-from orchestrator.metrics.seat import minimum_duration, seat_metrics
+from orchestrator.metrics.seat import SEAT_METRIC_NAMES, minimum_duration, seat_metrics
 from orchestrator.metrics.tire_loads import tire_load_rms
 
-SUMMARY_KEYS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8", "tire_force_rms_sum")
+if TYPE_CHECKING:
+    import pandas as pd
+
 # every number of a run's metrics an optimizer may use as an objective or a constraint
-METRIC_NAMES = SUMMARY_KEYS + tuple(f"{m}{axis}" for m in ("crest_", "mtvv_") for axis in "xyz") + ("duration",)
+METRIC_NAMES = SEAT_METRIC_NAMES + ("tire_force_rms_sum", "duration")
 
 
 def _column(frame: pd.DataFrame, name: str, key: str) -> np.ndarray:
@@ -25,8 +28,8 @@ def _column(frame: pd.DataFrame, name: str, key: str) -> np.ndarray:
     return frame[name].to_numpy()
 
 
-def _matching(frame: pd.DataFrame, pattern: str, key: str) -> list[str]:
-    names = [c for c in frame.columns if fnmatch.fnmatchcase(c, pattern)]
+def _matching(columns: list[str], pattern: str, key: str) -> list[str]:
+    names = [c for c in columns if fnmatch.fnmatchcase(c, pattern)]
     if not names:
         raise InputError(f"metrics.{key}: '{pattern}' matches no signal of the time series")
     return names
@@ -37,12 +40,12 @@ def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[st
     metric's signal not among the `recorded` ones; `where` names the file and key of the run's length."""
     if not criteria.enabled:
         return
-    frame = pd.DataFrame(columns=recorded)
     for axis in "xyz":
-        _column(frame, getattr(criteria.seat, axis), f"seat.{axis}")
-    forces = _matching(frame, criteria.tire_forces, "tire_forces")
+        if getattr(criteria.seat, axis) not in recorded:
+            raise InputError(f"metrics.seat.{axis}: signal '{getattr(criteria.seat, axis)}' is not in the time series")
+    forces = _matching(recorded, criteria.tire_forces, "tire_forces")
     if criteria.tire_static is not None:
-        statics = _matching(frame, criteria.tire_static, "tire_static")
+        statics = _matching(recorded, criteria.tire_static, "tire_static")
         if len(statics) != len(forces):
             raise InputError(f"metrics.tire_static: '{criteria.tire_static}' matches {len(statics)} signals for "
                              f"{len(forces)} tire forces ('{criteria.tire_forces}'); expected one per force")
@@ -71,11 +74,11 @@ def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
     seat = criteria.seat
     result: dict = seat_metrics(_column(kept, seat.x, "seat.x"), _column(kept, seat.y, "seat.y"),
                                 _column(kept, seat.z, "seat.z"), fs, exposure=criteria.exposure)
-    forces = _matching(frame, criteria.tire_forces, "tire_forces")
+    forces = _matching(list(frame.columns), criteria.tire_forces, "tire_forces")
     if criteria.tire_static is None:
         static = {name: float(static_rows[name]) for name in forces}
     else:
-        statics = _matching(frame, criteria.tire_static, "tire_static")
+        statics = _matching(list(frame.columns), criteria.tire_static, "tire_static")
         if len(statics) != len(forces):
             raise InputError(f"metrics.tire_static: {len(statics)} signals for {len(forces)} tire forces")
         static = {force: float(kept[name].iloc[0]) for force, name in zip(forces, statics)}

@@ -10,6 +10,10 @@ from orchestrator.metrics.exposure import crest_factor, mtvv, rms, vdv
 from orchestrator.metrics.weighting import settling_time, weight
 from orchestrator.metrics._checks import MetricError
 
+# The numbers `seat_metrics` returns (besides `duration` and the `undefined` reasons).
+SEAT_METRIC_NAMES = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8",
+                     "crest_x", "crest_y", "crest_z", "mtvv_x", "mtvv_y", "mtvv_z")
+
 SEAT_AXES = (("x", "Wd"), ("y", "Wd"), ("z", "Wk"))
 
 

@@ -34,9 +34,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal as sps
 
 from orchestrator.metrics import _checks
+
+
+def _signal():  # noqa: ANN202 (the scipy.signal module)
+    """scipy.signal, imported on first use: it costs about a second, which a run's set-up need not wait for."""
+    from scipy import signal
+
+    return signal
 from orchestrator.metrics._checks import MetricError
 
 OVERSAMPLING = 25.0  # internal rate >= OVERSAMPLING·f2 (the upper band limit), see the module docstring
@@ -120,7 +126,7 @@ def weighting_response(f: np.ndarray | float, weighting: str) -> tuple[np.ndarra
         raise MetricError(f"f: expected finite frequencies >= 0 Hz, got {f!r}")
     response = np.ones(freq.shape, dtype=complex)
     for numerator, denominator, _ in sections(w):
-        response *= sps.freqs(numerator, denominator, worN=2.0 * math.pi * freq)[1]
+        response *= _signal().freqs(numerator, denominator, worN=2.0 * math.pi * freq)[1]
     return np.abs(response), np.degrees(np.angle(response))
 
 
@@ -151,11 +157,11 @@ def _design(name: str, fs: float) -> tuple[np.ndarray, int]:
     internal = fs * up
     rows = []
     for numerator, denominator, f_warp in sections(w):
-        zeros, poles, gain = sps.tf2zpk(numerator, denominator)
+        zeros, poles, gain = _signal().tf2zpk(numerator, denominator)
         # Pre-warp: s = c(z−1)/(z+1) with c = ω_p/tan(ω_p/(2·fs)) maps ω_p exactly; bilinear_zpk takes c/2.
         omega = 2.0 * math.pi * f_warp
-        zd, pd, kd = sps.bilinear_zpk(zeros, poles, gain, omega / (2.0 * math.tan(omega / (2.0 * internal))))
-        rows.append(sps.zpk2sos(zd, pd, kd))
+        zd, pd, kd = _signal().bilinear_zpk(zeros, poles, gain, omega / (2.0 * math.tan(omega / (2.0 * internal))))
+        rows.append(_signal().zpk2sos(zd, pd, kd))
     return np.vstack(rows), up  # cached: callers must not modify it (sosfilt needs it writeable)
 
 
@@ -163,7 +169,7 @@ def _design(name: str, fs: float) -> tuple[np.ndarray, int]:
 def _interpolator(up: int) -> np.ndarray:
     """The anti-imaging FIR resample_poly designs for an up-sampling by `up` (its default Kaiser
     window, beta 5, 2 * 10 * up + 1 taps), designed once instead of on every call."""
-    return sps.firwin(2 * 10 * up + 1, 1.0 / up, window=("kaiser", 5.0))
+    return _signal().firwin(2 * 10 * up + 1, 1.0 / up, window=("kaiser", 5.0))
 
 
 def digital_filter(fs: float, weighting: str) -> tuple[np.ndarray, int]:
@@ -184,6 +190,6 @@ def weight(a: np.ndarray, fs: float, weighting: str) -> np.ndarray:
     sos, up = _design(w.name, fs)
     x = x - x[0]
     if up == 1:
-        return sps.sosfilt(sos, x)
-    fine = sps.resample_poly(x, up, 1, padtype="edge", window=_interpolator(up))
-    return sps.sosfilt(sos, fine)[::up]
+        return _signal().sosfilt(sos, x)
+    fine = _signal().resample_poly(x, up, 1, padtype="edge", window=_interpolator(up))
+    return _signal().sosfilt(sos, fine)[::up]

@@ -19,13 +19,12 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
-import yaml
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.evaluator import Evaluator
 from pymoo.core.problem import Problem
 from pymoo.problems.static import StaticProblem
 
-from orchestrator.config.loader import read_yaml_mapping
+from orchestrator.config.loader import dump_yaml, read_yaml_mapping
 from orchestrator.errors import InputError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
 from orchestrator.optimize.archive import Archive
@@ -248,7 +247,7 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
                 lock.release()
                 executor.close()
                 raise InputError(f"--out {out}: another cosim optimize started in this folder meanwhile")
-        write_text_atomic(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
+        write_text_atomic(out / "config.yaml", dump_yaml(resolved))
         state = State(reference_point=config.reference_point, config_hash=chash)
         algorithm = new_algorithm(config, problem)
     archive = Archive(out / "evaluations.sqlite")

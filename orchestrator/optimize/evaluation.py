@@ -20,6 +20,7 @@ import numpy as np
 from orchestrator.config.schema import read_run_config
 from orchestrator.errors import CosimError, InputError, did_you_mean
 from orchestrator.master import Simulator
+from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
 from orchestrator.paths import configs_dir
 from orchestrator.system import System, build_system
@@ -100,8 +101,6 @@ def check_design_targets(config: OptimizeConfig, system: System) -> None:
             check_variable_fits(where, variable, target, system)
     for target in config.slope.parameters:
         check_parameter_target("slope.parameters:", target, system)
-    from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run  # scipy.signal: once, here
-
     experiment = system.config.experiment
     if not system.config.metrics.enabled:
         raise InputError(f"base {config.base}: metrics.enabled is false, but the objectives are the run's metrics")

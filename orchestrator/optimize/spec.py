@@ -26,11 +26,9 @@ from pydantic import Field, model_validator
 from orchestrator.config.loader import LoadedConfig, load_config
 from orchestrator.config.validation import Strict, error_origin, validated
 from orchestrator.errors import InputError, did_you_mean
+from orchestrator.metrics.run_metrics import METRIC_NAMES
 
 # Metrics an objective or constraint may name (metrics.json of `cosim run`, plus the slope test).
-SEAT_METRICS = ("a_wx", "a_wy", "a_wz", "a_v", "vdv_x", "vdv_y", "vdv_z", "vdv_8h", "a8",
-                "crest_x", "crest_y", "crest_z", "mtvv_x", "mtvv_y", "mtvv_z")
-RUN_METRICS = SEAT_METRICS + ("tire_force_rms_sum",)
 SLOPE_METRICS = ("slope_load_transfer", "slope_roll")
 
 
@@ -143,7 +141,7 @@ class OptimizeConfig(Strict):
 
 
 def _check_metric_names(config: OptimizeConfig, path: Path) -> None:
-    known = RUN_METRICS + SLOPE_METRICS if config.base else None
+    known = METRIC_NAMES + SLOPE_METRICS if config.base else None
     if known is None:
         return
     for k, name in enumerate(config.objectives):

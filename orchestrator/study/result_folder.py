@@ -17,9 +17,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
 
-import yaml
-
 from orchestrator import __version__
+from orchestrator.config.loader import dump_yaml
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.folders import process_alive, refuse_unusable_folder
 
@@ -162,7 +161,7 @@ class ResultFolder:
         self.file(name).write_text(json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
 
     def write_yaml(self, name: str, data: Any) -> None:
-        self.file(name).write_text(yaml.safe_dump(data, sort_keys=False))
+        self.file(name).write_text(dump_yaml(data))
 
     def __exit__(self, exc_type, exc, tb) -> None:  # noqa: ANN001
         assert self.staging is not None

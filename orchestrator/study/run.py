@@ -10,13 +10,13 @@ from __future__ import annotations
 import json
 import os
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
-import pandas as pd
 
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.loader import load_config
@@ -25,10 +25,13 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult
 from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
-from orchestrator.provenance import git_revision, host, versions
+from orchestrator.provenance import git_revision, host, process_start_time, versions
 from orchestrator.study.interrupt import InterruptFlag
 from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
 from orchestrator.system import System, build_system
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 PROGRESS_AFTER_SECONDS = 2.0
 
@@ -97,6 +100,7 @@ def run_record(prepared: PreparedRun, result: RunResult, wall_seconds: float, ma
         "loop_seconds": result.loop_seconds,
         "steps_per_second": result.steps_per_second,
         "microseconds_per_step": 1e6 * result.loop_seconds / result.steps if result.steps else None,
+        "startup_seconds": _startup_seconds(result),
         "fmu_step_seconds": result.step_seconds,
         "fmu_call_seconds": result.call_seconds,
         "orchestration_share": result.orchestration_share,
@@ -105,6 +109,28 @@ def run_record(prepared: PreparedRun, result: RunResult, wall_seconds: float, ma
         "host": host(),
         "fmus": {c.name: str(c.fmu.path) for c in prepared.system.components},
     }
+
+
+def _startup_seconds(result: RunResult) -> float | None:
+    """Seconds from this process's start to the run's first step (imports, checks, FMU set-up)."""
+    started = process_start_time()
+    return result.loop_started - started if started is not None and result.loop_started is not None else None
+
+
+def _import_in_background(metrics: bool) -> None:
+    """Import what the results need (pandas and pyarrow to write the series; scipy.signal for the
+    metrics; about 1.5 s together) in a thread while the FMUs run in their child process. A failed
+    import is left to the main thread, which meets it where the module is needed."""
+    def work() -> None:
+        try:
+            import pandas  # noqa: F401
+            import pyarrow.parquet  # noqa: F401
+            if metrics:
+                import scipy.signal  # noqa: F401
+        except Exception:  # noqa: BLE001
+            pass
+
+    threading.Thread(target=work, name="cosim-imports", daemon=True).start()
 
 
 def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
@@ -177,7 +203,8 @@ def _simulate(prepared: PreparedRun, master: str) -> tuple[RunResult, float]:
         try:
             result = run_isolated(prepared.system, master,
                                   progress=(lambda fraction: bar(int(1000 * fraction), 1000)) if bar else None,
-                                  interrupted=lambda: interrupt.requested)
+                                  interrupted=lambda: interrupt.requested,
+                                  while_running=lambda: _import_in_background(prepared.config.metrics.enabled))
         except SimulationError as e:  # failed before the first step: no time series to keep
             result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
                                values=np.empty((0, len(prepared.system.recorded))), status="failed",
@@ -215,6 +242,8 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
         raise InputError(f"{target}: exists and is not a file cosim wrote; nothing written")
     loaded = load_config(config_file, overrides)
     config = parse_run_config(loaded)
+    import pandas as pd
+
     try:
         frame = pd.read_parquet(series)
     except Exception as e:  # pyarrow's errors for a truncated or foreign file have no common base

@@ -37,7 +37,7 @@ class Link:
     target: int
     target_name: str
     target_vr: int
-    origin: str = ""  # the file and key that wrote the connection, for messages
+    origin: str = field(default="", compare=False)  # the file and key that wrote the connection, for messages
 
 
 @dataclass(frozen=True)
