@@ -9,7 +9,7 @@
 # Coordinates of chassis-fixed points are given in the *design pose*: machine level on flat ground,
 # every arm at the mean angle, hub centres at `design_hub_height`; x forward from the front axle,
 # y to the left from the centre line, z up from the ground (ISO 8855).
-# FMU tables read these values with `start: "xt28:<path>"` (the `value` of the entry).
+# FMU tables read these values with `start: "vehicle:<path>"` (the `value` of the entry).
 
 vehicle:
   layout:
@@ -137,6 +137,18 @@ vehicle:
     c_middle: {value: 16000.0,  unit: N.s/m, source: estimate}
     c_rear:   {value: 16000.0,  unit: N.s/m, source: estimate}
 
+# ---- the wheels ------------------------------------------------------------------------------------
+# Every per-wheel FMU variable is NAME_<wheel>, in this order; axles and sides as the parameters
+# (k_front, lever_y_left, ...) and the slope test name them.
+topology:
+  wheels:
+    fl: {axle: front,  side: left}
+    fr: {axle: front,  side: right}
+    ml: {axle: middle, side: left}
+    mr: {axle: middle, side: right}
+    rl: {axle: rear,   side: left}
+    rr: {axle: rear,   side: right}
+
 # ---- the XT28 system: components and how they are wired -----------------------------------------
 # Run configs include this file, one tire (configs/tires/point.yaml or configs/tires/envelope.yaml),
 # and add the road, the experiment and what to record. Swapping a part is one line, e.g.
@@ -188,3 +200,20 @@ experiment:
   limits:
     body.roll: [-0.7, 0.7]    # rad, about 40 deg: tipped over
     body.pitch: [-0.7, 0.7]   # rad
+
+# The evaluation criteria's signals (ISO 2631-1 at the seat, dynamic tire loads).
+metrics:
+  seat: {x: body.seat_ax, y: body.seat_ay, z: body.seat_az}
+  tire_forces: tire.tire_fz_*
+
+# How the optimizer's static slope test (docs/optimization.md) drives this system: the machine stands
+# still on a flat road whose right side rises by track_width x tan(angle), the body relaxes to rest,
+# and the wheel loads normal to the ground are read on each side.
+slope_test:
+  standing: {body.speed: 0.0, road.mode: csv, road.profile_file: ./roads/flat.csv}
+  track_width: road.track_width
+  tilt_height: road.tilt_height
+  tilt_time: road.tilt_time
+  relaxation_rate: body.relaxation_rate
+  roll: body.roll
+  wheel_load: tire.normal_force_*

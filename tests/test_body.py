@@ -47,7 +47,7 @@ NOUT = len(_scalar) + 6 * len(_wheel)
 
 
 def model_yaml_parameters():
-    """name -> start value of every parameter row of model.yaml ("xt28:" references resolved)."""
+    """name -> start value of every parameter row of model.yaml ("vehicle:" references resolved)."""
     from orchestrator.config.vehicle import is_reference, resolve_reference
     rows = yaml.safe_load(MODEL_YAML.read_text())["variables"]
     values = {}

@@ -13,10 +13,11 @@ import yaml
 from orchestrator.errors import InputError
 from orchestrator.master import Simulator
 from orchestrator.paths import configs_dir, fmu_src_dir
+from orchestrator.config.vehicle import load_topology
 from orchestrator.study.run import prepare
 
 RUNS = configs_dir() / "runs"
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
+WHEELS = load_topology().names  # the vehicle file's wheels, in the per-wheel variables' order
 
 
 def run(config: Path | str, overrides: list[str] | None = None, master: str = "native"):  # noqa: ANN201

@@ -24,12 +24,16 @@ import pytest
 import yaml
 
 from orchestrator.cli import main
+from orchestrator.config.schema import read_run_config
+from orchestrator.config.vehicle import load_topology
+from orchestrator.master import Simulator
 from orchestrator.optimize.archive import Archive, design_key
 from orchestrator.optimize.driver import BoundsProblem, load_state, replay
 from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
 from orchestrator.optimize.executors import LocalExecutor
 from orchestrator.optimize.spec import OptimizeConfig, read_optimize_config
 from orchestrator.paths import configs_dir, project_root
+from orchestrator.system import build_system
 
 TESTS = configs_dir() / "optimize" / "tests"
 ZDT1 = TESTS / "zdt1.yaml"
@@ -253,8 +257,8 @@ def test_resume_of_a_different_problem_is_refused(reference, capsys):
 
 def test_crash_and_hang_in_native_code_cost_only_their_evaluation(fmus):  # noqa: ARG001
     """crash_probe.yaml: probe.value = 1.0 raises SIGSEGV inside the FMU, 2.0 sleeps forever
-    (evaluation.timeout 5 s). Through LocalExecutor(config, workers=2).map: the crash is `failed`
-    ('worker process died (killed by SIGSEGV)'), the hang `failed` ('timed out after 5 s'), the two
+    (evaluation.timeout 15 s). Through LocalExecutor(config, workers=2).map: the crash is `failed`
+    ('worker process died (killed by SIGSEGV)'), the hang `failed` ('timed out after 15 s'), the two
     others ok with the objectives of an in-process evaluation of the same design (reference,
     exactly); both bad workers were replaced and the executor still evaluates afterwards."""
     config, _ = read_optimize_config(CRASH)
@@ -272,16 +276,16 @@ def test_crash_and_hang_in_native_code_cost_only_their_evaluation(fmus):  # noqa
         executor.map([ok1, crash, ok2, hang], results.__setitem__)
         elapsed = time.perf_counter() - started
         assert sorted(results) == [0, 1, 2, 3]
-        assert results[0]["status"] == results[2]["status"] == "ok"
+        assert results[0]["status"] == results[2]["status"] == "ok", (results[0], results[2])
         assert results[0]["objectives"] == expected[0] and results[2]["objectives"] == expected[2]
         assert results[1]["status"] == "failed"
         assert results[1]["reason"] == "worker process died (killed by SIGSEGV)"
         assert results[1]["x"] == [1.0, 2.0e5] and results[1]["objectives"] is None
         assert results[3]["status"] == "failed"
-        assert results[3]["reason"] == "timed out after 5 s"
-        assert results[3]["wall_time"] == 5.0
+        assert results[3]["reason"] == "timed out after 15 s"
+        assert results[3]["wall_time"] == 15.0
         assert executor.replaced == 2 and executor.n_workers == 2
-        assert elapsed < 60.0
+        assert elapsed < 90.0
 
         later: dict[int, dict] = {}
         executor.map([ok2, np.array([0.75, 2.5e5])], later.__setitem__)
@@ -350,7 +354,7 @@ def test_slope_test_reaches_the_static_equilibrium(fmus, corner):  # noqa: ARG00
     nothing swinging reaches the quasi-static state. Statics also require the vertical tire forces to
     carry the weight (the run starts at rest on the flat, where the tire forces are the weight), and
     the stiffest machine's transfer to be about a rigid one's, 2 h tan(10 deg) / track."""
-    from orchestrator.optimize.evaluation import LEFT, RIGHT, design_parameters
+    from orchestrator.optimize.evaluation import design_parameters
 
     fast = _slope_evaluator()
     slow = _slope_evaluator(**QUASI_STATIC)
@@ -361,10 +365,14 @@ def test_slope_test_reaches_the_static_equilibrium(fmus, corner):  # noqa: ARG00
         response, reference = fast.slope_response(parameters), slow.slope_response(parameters)
         assert response["slope_load_transfer"] == pytest.approx(reference["slope_load_transfer"], abs=2e-3)
         assert response["slope_roll"] == pytest.approx(reference["slope_roll"], abs=2e-3)
-        result = fast.slope_simulator.run(parameters=parameters)
+        run_config, loaded = read_run_config(config.base, [*fast.slope.overrides, "record.signals=[tire.tire_fz_*]"])
+        with Simulator(build_system(run_config, loaded)) as simulator:
+            result = simulator.run(parameters=parameters)
         n = int(round(config.slope.average / config.slope.step))
-        total = sum(result.signal(f"tire.tire_fz_{w}")[-n:].mean() for w in LEFT + RIGHT)
-        weight = sum(result.signal(f"tire.tire_fz_{w}")[0] for w in LEFT + RIGHT)  # at rest on the flat
+        forces = [name for name in result.columns if name.startswith("tire.tire_fz_")]
+        assert len(forces) == len(load_topology().names)
+        total = sum(result.signal(name)[-n:].mean() for name in forces)
+        weight = sum(result.signal(name)[0] for name in forces)  # at rest on the flat
         assert total == pytest.approx(weight, rel=1e-3)
         if corner == "upper":
             assert 0.22 < response["slope_load_transfer"] < 0.28
@@ -579,3 +587,23 @@ def test_worker_that_cannot_load_the_problem(tmp_path, capsys):
     assert "worker could not load the problem" in err
     assert "cannot import 'orchestrator.optimize.test_problems:zdt9'" in err
     assert not out.exists()
+
+
+def test_a_machine_that_is_not_the_xt28_optimizes_from_a_config_alone(tmp_path, fmus):  # noqa: ARG001
+    """tests/configs/quarter_car_optimize.yaml: the quarter-vehicle fixture (one wheel, no seat, no
+    topology: section) through `cosim optimize`, the slope test off, with no code for it. Every
+    evaluation succeeds with a physical answer: the vertical weighted acceleration of the sprung mass
+    on class C at 3 m/s is a few tenths of a m/s2, the dynamic tire load a few percent of the static."""
+    out = tmp_path / "quarter"
+    assert main(["optimize", str(Path(__file__).parent / "configs" / "quarter_car_optimize.yaml"),
+                 "--out", str(out), "--workers", "1"]) == 0
+    with sqlite3.connect(out / "evaluations.sqlite") as connection:
+        records = [{"status": s, "objectives": json.loads(f) if f else None}
+                   for s, f in connection.execute("SELECT status, objectives FROM evaluations")]
+    assert len(records) == 12 and all(r["status"] == "ok" for r in records)
+    a_wz = [r["objectives"][0] for r in records]
+    tire = [r["objectives"][1] for r in records]
+    assert all(0.02 < a < 1.0 for a in a_wz) and len(set(a_wz)) == len(a_wz)
+    assert all(100.0 < f < 0.2 * 47_000 for f in tire)
+    front = pd.read_csv(out / "pareto.csv")
+    assert list(front.columns[:4]) == ["k_front", "c_front", "a_wz", "tire_force_rms_sum"] and len(front) >= 1

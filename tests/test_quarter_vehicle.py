@@ -116,7 +116,7 @@ def write_sine_road(path: Path, f: float, amplitude: float) -> Path:
 def test_default_masses_are_the_xt28_per_wheel_shares(quarter_car):
     """Reference: configs/xt28.yaml. m_s = chassis.mass / 6 (an estimate of the per-wheel share),
     m_u = arm.mass + wheel.mass = 1169.71 kg."""
-    assert quarter_car["m_s"] == pytest.approx(resolve_reference("xt28:chassis.mass", "test") / 6, abs=0.01)
+    assert quarter_car["m_s"] == pytest.approx(resolve_reference("vehicle:chassis.mass", "test") / 6, abs=0.01)
     assert quarter_car["m_u"] == pytest.approx(452.0 + 717.71, abs=1e-9)
 
 

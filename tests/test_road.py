@@ -20,6 +20,8 @@ import pytest
 import scipy.signal
 import scipy.special
 
+from orchestrator.config.vehicle import load_topology
+
 ROAD_DIR = Path(__file__).resolve().parents[1] / "fmu_src" / "road"
 TRACK_ESTIMATE = ROAD_DIR / "resources" / "skogforsk_track_estimate.csv"
 LEFT, RIGHT = 0, 1
@@ -484,8 +486,8 @@ def test_bad_profile_csv_rejected(lib, tmp_path, body, message):
 # ---- the built FMU --------------------------------------------------------------------------------
 
 ROAD_FMU = Path(__file__).resolve().parents[1] / "fmus" / "road.fmu"
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
-WHEEL_SIDE = dict(zip(WHEELS, [LEFT, RIGHT] * 3))
+WHEELS = load_topology().names  # the vehicle file's wheels, in the per-wheel variables' order
+WHEEL_SIDE = {w: LEFT if load_topology().wheels[w].side == "left" else RIGHT for w in WHEELS}
 # hub x at t = 0 (m): front axle at 4 m, middle and rear behind it (configs/xt28.yaml layout)
 HUB_X0 = dict(zip(WHEELS, [4.0, 4.0, 0.30, 0.30, -2.05, -2.05]))
 SPEED = 1.67  # m/s

@@ -87,3 +87,27 @@ def test_metrics_signals_must_exist(tmp_path, fmus):
                    "--out", str(tmp_path / "x"))
     assert result.returncode == 2 and "metrics.seat.z" in result.stderr and "did you mean 'body.seat_az'" in result.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_an_axis_left_null_is_not_measured(iso_run, tmp_path):
+    """metrics.seat.x and .y null (a machine with a vertical sensor only): their metrics are null with
+    the reason, and the totals are those of z alone: a_v = a_wz (k_z = 1, ISO 2631-1 §7.2.3) and
+    A(8) = a_wz for a run standing for the whole day."""
+    out, _ = iso_run
+    copies = {}
+    for name, settings in (("all", []), ("z_only", ["--set", "metrics.seat.x=null", "--set", "metrics.seat.y=null"])):
+        copy = copies[name] = tmp_path / name
+        copy.mkdir()
+        for file in ("timeseries.parquet", "config.yaml", ".cosim-result"):
+            (copy / file).write_bytes((out / file).read_bytes())
+        result = cosim("metrics", str(copy), *settings)
+        assert result.returncode == 0, result.stderr
+    assert "a_w x/y/z - / - /" in result.stdout
+    metrics = json.loads((copies["z_only"] / "metrics.json").read_text())
+    full = json.loads((copies["all"] / "metrics.json").read_text())
+    for metric in ("a_wx", "vdv_x", "crest_x", "mtvv_x", "a_wy", "vdv_y", "crest_y", "mtvv_y"):
+        assert metrics[metric] is None and "metrics.seat" in metrics["undefined"][metric]
+    assert metrics["a_wz"] == full["a_wz"]
+    assert metrics["a_v"] == pytest.approx(full["a_wz"], rel=1e-12)
+    assert metrics["a8"] == pytest.approx(full["a_wz"], rel=1e-12)
+    assert metrics["tire_force_rms_sum"] == full["tire_force_rms_sum"]

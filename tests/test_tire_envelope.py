@@ -17,10 +17,11 @@ from orchestrator.errors import InputError
 from orchestrator.master import Simulator
 from orchestrator.metrics.run_metrics import evaluate
 from orchestrator.paths import configs_dir
+from orchestrator.config.vehicle import load_topology
 from orchestrator.study.run import prepare
 from tests.tire_rig import R0, press, profile_csv
 
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
+WHEELS = load_topology().names  # the vehicle file's wheels, in the per-wheel variables' order
 RUNS = configs_dir() / "runs"
 K = 1_597_437.0
 LOAD = 47_428.5  # N, the nominal load (the machine's weight over six wheels)

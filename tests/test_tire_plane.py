@@ -16,6 +16,7 @@ import pytest
 
 from orchestrator.master import Simulator
 from orchestrator.paths import configs_dir
+from orchestrator.config.vehicle import load_topology
 from orchestrator.study.run import prepare
 from tests.fmu_io import simulate
 
@@ -24,7 +25,7 @@ C_Y, D_Y, C_ALPHA, MU, F_R = 400_000.0, 6_000.0, 4.0, 0.6, 0.05  # configs/xt28.
 DEFLECTION = 0.03                                  # m: a static load of k x 3 cm
 LOAD = K * DEFLECTION
 TIRES = ["tire_point", "tire_envelope"]
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
+WHEELS = load_topology().names  # the vehicle file's wheels, in the per-wheel variables' order
 STATIC_FLAT = configs_dir() / "runs" / "static_flat.yaml"
 
 

@@ -156,7 +156,7 @@ def test_build_of_an_unknown_model_suggests_the_nearest():
         (lambda rows: [{**rows[0], "causality": "paramter"}] + rows[1:],
          "causality 'paramter' is not one of parameter, calculatedParameter, input, output, local (did you mean 'parameter'?)"),
         (lambda rows: [{k: v for k, v in rows[0].items() if k != "unit"}] + rows[1:], "variable 'stiffness': a Real needs a unit"),
-        (lambda rows: [{**rows[0], "start": "xt28:tire.stifness"}] + rows[1:], "did you mean 'stiffness'"),
+        (lambda rows: [{**rows[0], "start": "vehicle:tire.stifness"}] + rows[1:], "did you mean 'stiffness'"),
         (lambda rows: [{**rows[0], "start": -5.0}] + rows[1:], "start -5.0 is outside [1.0, None]"),
         (lambda rows: [{**rows[0], "on_demand": True}] + rows[1:], "variable 'stiffness': on_demand: is for Real outputs"),
     ],

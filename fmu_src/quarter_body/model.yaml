@@ -12,29 +12,29 @@ model_exchange: false
 sources: [model.c]
 variables:
   # ---- parameters
-  - {name: sprung_mass, type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.sprung_mass", min: 1.0e-3,
+  - {name: sprung_mass, type: Real, causality: parameter, unit: kg, start: "vehicle:quarter_vehicle.sprung_mass", min: 1.0e-3,
      description: "Sprung mass m_s; default the per-wheel share of the chassis, xt28 chassis.mass / 6 = 21990 / 6 (estimate: the real share differs per axle)"}
-  - {name: arm_mass, type: Real, causality: parameter, unit: kg, start: "xt28:arm.mass", min: 1.0e-3,
+  - {name: arm_mass, type: Real, causality: parameter, unit: kg, start: "vehicle:arm.mass", min: 1.0e-3,
      description: "Pendulum-arm mass, moving with the wheel (unsprung mass m_u = arm_mass + wheel_mass)"}
-  - {name: wheel_mass, type: Real, causality: parameter, unit: kg, start: "xt28:wheel.mass", min: 1.0e-3,
+  - {name: wheel_mass, type: Real, causality: parameter, unit: kg, start: "vehicle:wheel.mass", min: 1.0e-3,
      description: "Rim + tire mass (unsprung mass m_u = arm_mass + wheel_mass)"}
-  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "xt28:arm.length", min: 1.0e-3,
+  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "vehicle:arm.length", min: 1.0e-3,
      description: "Pivot to wheel centre L"}
-  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.eye_distance", min: 1.0e-3,
+  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.eye_distance", min: 1.0e-3,
      description: "Pivot to the actuator eye on the arm (a)"}
-  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.mount_distance", min: 1.0e-3,
+  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.mount_distance", min: 1.0e-3,
      description: "Pivot to the actuator mount on the chassis (b)"}
-  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mount_angle",
+  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mount_angle",
      description: "gamma0 of l^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha)"}
-  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mean_angle", min: -1.5, max: 1.5,
+  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mean_angle", min: -1.5, max: 1.5,
      description: "Arm angle alpha0 at the static equilibrium"}
-  - {name: tire_k_static, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.stiffness", min: 1.0e-3,
+  - {name: tire_k_static, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0e-3,
      description: "Linear tire stiffness used only to place the initial equilibrium"}
-  - {name: tire_r0, type: Real, causality: parameter, unit: m, start: "xt28:tire.unloaded_radius", min: 1.0e-3,
+  - {name: tire_r0, type: Real, causality: parameter, unit: m, start: "vehicle:tire.unloaded_radius", min: 1.0e-3,
      description: "Unloaded tire radius used only to place the initial equilibrium"}
-  - {name: gravity, type: Real, causality: parameter, unit: m/s2, start: "xt28:environment.gravity", min: 0.0,
+  - {name: gravity, type: Real, causality: parameter, unit: m/s2, start: "vehicle:environment.gravity", min: 0.0,
      description: "Gravitational acceleration (along -Z)"}
-  - {name: speed, type: Real, causality: parameter, unit: m/s, start: "xt28:drive.speed_iso",
+  - {name: speed, type: Real, causality: parameter, unit: m/s, start: "vehicle:drive.speed_iso",
      description: "Forward speed: hub_x_fl = x0 + speed t, hub_vx_fl = speed"}
   - {name: x0, type: Real, causality: parameter, unit: m, start: 0.0,
      description: "Hub x at time 0"}

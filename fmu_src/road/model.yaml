@@ -91,7 +91,7 @@ variables:
   - name: track_width
     causality: parameter
     unit: m
-    start: "xt28:layout.track"
+    start: "vehicle:layout.track"
     description: "Lateral distance between the left and right tracks (the machine's track): sets the left/right coherence of ISO 8608 profiles and the tilt's plane"
   # ---- files -------------------------------------------------------------------------------------
   - name: track_file

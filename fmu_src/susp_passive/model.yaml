@@ -5,29 +5,29 @@ description: >-
   force through the arm's motion ratio.
 sources: [model.c]
 variables:
-  - {name: k_front,  type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_front", min: 0.0,
+  - {name: k_front,  type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_front", min: 0.0,
      description: "Vertical spring rate at the front wheels"}
-  - {name: k_middle, type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_middle", min: 0.0,
+  - {name: k_middle, type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_middle", min: 0.0,
      description: "Vertical spring rate at the middle wheels"}
-  - {name: k_rear,   type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_rear", min: 0.0,
+  - {name: k_rear,   type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_rear", min: 0.0,
      description: "Vertical spring rate at the rear wheels"}
-  - {name: c_front,  type: Real, causality: parameter, unit: N.s/m, start: "xt28:suspension_passive.c_front", min: 0.0,
+  - {name: c_front,  type: Real, causality: parameter, unit: N.s/m, start: "vehicle:suspension_passive.c_front", min: 0.0,
      description: "Vertical damping at the front wheels"}
-  - {name: c_middle, type: Real, causality: parameter, unit: N.s/m, start: "xt28:suspension_passive.c_middle", min: 0.0,
+  - {name: c_middle, type: Real, causality: parameter, unit: N.s/m, start: "vehicle:suspension_passive.c_middle", min: 0.0,
      description: "Vertical damping at the middle wheels"}
-  - {name: c_rear,   type: Real, causality: parameter, unit: N.s/m, start: "xt28:suspension_passive.c_rear", min: 0.0,
+  - {name: c_rear,   type: Real, causality: parameter, unit: N.s/m, start: "vehicle:suspension_passive.c_rear", min: 0.0,
      description: "Vertical damping at the rear wheels"}
-  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "xt28:arm.length", min: 1.0e-3,
+  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "vehicle:arm.length", min: 1.0e-3,
      description: "Pivot to wheel centre"}
-  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.eye_distance", min: 1.0e-3,
+  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.eye_distance", min: 1.0e-3,
      description: "Pivot to the actuator eye on the arm"}
-  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.mount_distance", min: 1.0e-3,
+  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.mount_distance", min: 1.0e-3,
      description: "Pivot to the actuator mount on the chassis"}
-  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mount_angle",
+  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mount_angle",
      description: "Angle gamma0 of the actuator law"}
-  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mean_angle",
+  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mean_angle",
      description: "Arm angle at which the spring is at its static length"}
-  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: "xt28:arm.mean_angle",
+  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: "vehicle:arm.mean_angle",
      description: "Arm angle from the body"}
   - {name: arm_rate, per_wheel: true, type: Real, causality: input, unit: rad/s, start: 0.0,
      description: "Arm angular rate from the body"}

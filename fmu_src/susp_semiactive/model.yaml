@@ -10,11 +10,11 @@ description: >-
 sources: [model.c]
 variables:
   # ---- passive spring (per axle) and variable damper
-  - {name: k_front,  type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_front", min: 0.0,
+  - {name: k_front,  type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_front", min: 0.0,
      description: "Passive vertical spring rate, front wheels"}
-  - {name: k_middle, type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_middle", min: 0.0,
+  - {name: k_middle, type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_middle", min: 0.0,
      description: "Passive vertical spring rate, middle wheels"}
-  - {name: k_rear,   type: Real, causality: parameter, unit: N/m, start: "xt28:suspension_passive.k_rear", min: 0.0,
+  - {name: k_rear,   type: Real, causality: parameter, unit: N/m, start: "vehicle:suspension_passive.k_rear", min: 0.0,
      description: "Passive vertical spring rate, rear wheels"}
   - {name: c_min, type: Real, causality: parameter, unit: N.s/m, start: 1000.0, min: 0.0, max: 1.0e7,
      description: "Lowest damping of the variable damper; model_setup refuses c_min > c_max"}
@@ -61,44 +61,44 @@ variables:
      description: "Levelling stiffness, middle axle (default as front)"}
   - {name: k_l_rear,   type: Real, causality: parameter, unit: N/m, start: 12600.0, min: 0.0, max: 1.0e7,
      description: "Levelling stiffness, rear axle (default as front)"}
-  - {name: lever_x_front,  type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_front",
+  - {name: lever_x_front,  type: Real, causality: parameter, unit: m, start: "vehicle:controller_levers.x_front",
      description: "l_x of the front units: axle x - chassis CoM x = 0 - (-3.4672) (xt28 layout.axle_x_front, chassis.cm_x); positive ahead of the CoM"}
-  - {name: lever_x_middle, type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_middle",
+  - {name: lever_x_middle, type: Real, causality: parameter, unit: m, start: "vehicle:controller_levers.x_middle",
      description: "l_x of the middle units: -3.70 - (-3.4672)"}
-  - {name: lever_x_rear,   type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.x_rear",
+  - {name: lever_x_rear,   type: Real, causality: parameter, unit: m, start: "vehicle:controller_levers.x_rear",
      description: "l_x of the rear units: -6.05 - (-3.4672)"}
-  - {name: lever_y_left,   type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.y_left",
+  - {name: lever_y_left,   type: Real, causality: parameter, unit: m, start: "vehicle:controller_levers.y_left",
      description: "l_y of the left units = -y = -track / 2 (xt28 layout.track 2.35 m); the sign makes k_l l_y sin(roll) pull a raised (left-up, roll > 0) side down"}
-  - {name: lever_y_right,  type: Real, causality: parameter, unit: m, start: "xt28:controller_levers.y_right",
+  - {name: lever_y_right,  type: Real, causality: parameter, unit: m, start: "vehicle:controller_levers.y_right",
      description: "l_y of the right units = -y = +track / 2"}
   # ---- tire-deflection estimator (thesis Eq. 30/32 + inversion of the tire's own law)
-  - {name: unsprung_mass_front,  type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
+  - {name: unsprung_mass_front,  type: Real, causality: parameter, unit: kg, start: "vehicle:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, front: arm + wheel = 452 + 717.71 kg (xt28 arm.mass + wheel.mass)"}
-  - {name: unsprung_mass_middle, type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
+  - {name: unsprung_mass_middle, type: Real, causality: parameter, unit: kg, start: "vehicle:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, middle"}
-  - {name: unsprung_mass_rear,   type: Real, causality: parameter, unit: kg, start: "xt28:quarter_vehicle.unsprung_mass", min: 1.0e-3,
+  - {name: unsprung_mass_rear,   type: Real, causality: parameter, unit: kg, start: "vehicle:quarter_vehicle.unsprung_mass", min: 1.0e-3,
      description: "m_u of the estimator, rear"}
-  - {name: tire_stiffness, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.stiffness", min: 1.0,
+  - {name: tire_stiffness, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0,
      description: "k_t of the tire law the estimator inverts"}
-  - {name: tire_damping,   type: Real, causality: parameter, unit: N.s/m, start: "xt28:tire.damping", min: 0.0,
+  - {name: tire_damping,   type: Real, causality: parameter, unit: N.s/m, start: "vehicle:tire.damping", min: 0.0,
      description: "c_t of the tire law the estimator inverts (0 gives the thesis' d = F / k_t)"}
-  - {name: gravity, type: Real, causality: parameter, unit: m/s2, start: "xt28:environment.gravity", min: 0.0,
+  - {name: gravity, type: Real, causality: parameter, unit: m/s2, start: "vehicle:environment.gravity", min: 0.0,
      description: "Gravitational acceleration"}
   - {name: ideal_feedback, type: Boolean, causality: parameter, start: false,
      description: "true: use the measured tire deflection inputs (deflection_*, from the tire FMU) instead of the estimate (comparison only)"}
   # ---- arm geometry
-  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "xt28:arm.length", min: 1.0e-3,
+  - {name: arm_length, type: Real, causality: parameter, unit: m, start: "vehicle:arm.length", min: 1.0e-3,
      description: "Pivot to wheel centre"}
-  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.eye_distance", min: 1.0e-3,
+  - {name: arm_eye_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.eye_distance", min: 1.0e-3,
      description: "Pivot to the actuator eye on the arm"}
-  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "xt28:arm.mount_distance", min: 1.0e-3,
+  - {name: arm_mount_distance, type: Real, causality: parameter, unit: m, start: "vehicle:arm.mount_distance", min: 1.0e-3,
      description: "Pivot to the actuator mount on the chassis"}
-  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mount_angle",
+  - {name: arm_mount_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mount_angle",
      description: "Angle gamma0 of the actuator law"}
-  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "xt28:arm.mean_angle",
+  - {name: arm_mean_angle, type: Real, causality: parameter, unit: rad, start: "vehicle:arm.mean_angle",
      description: "Arm angle of the static equilibrium (z_s - z_u = 0)"}
   # ---- inputs: sensor signals
-  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: "xt28:arm.mean_angle",
+  - {name: arm_angle, per_wheel: true, type: Real, causality: input, unit: rad, start: "vehicle:arm.mean_angle",
      description: "Arm angle (angle sensor)"}
   - {name: arm_rate, per_wheel: true, type: Real, causality: input, unit: rad/s, start: 0.0,
      description: "Arm angular rate"}

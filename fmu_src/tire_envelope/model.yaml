@@ -9,33 +9,33 @@ description: >-
   rigid wheel.
 sources: [model.c]
 variables:
-  - {name: stiffness, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.stiffness", min: 1.0,
+  - {name: stiffness, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0,
      description: "Stiffness along the ground normal (thesis Appendix B: 1597.437 N/mm)"}
-  - {name: damping, type: Real, causality: parameter, unit: N.s/m, start: "xt28:tire.damping", min: 0.0,
+  - {name: damping, type: Real, causality: parameter, unit: N.s/m, start: "vehicle:tire.damping", min: 0.0,
      description: "Damping along the ground normal (thesis 4.1.4: 0.1 k in SI)"}
-  - {name: damping_onset, type: Real, causality: parameter, unit: m, start: "xt28:tire.damping_onset", min: 1.0e-6,
+  - {name: damping_onset, type: Real, causality: parameter, unit: m, start: "vehicle:tire.damping_onset", min: 1.0e-6,
      description: "The damper fades in linearly over this first compression, so a landing wheel's force starts at 0"}
-  - {name: unloaded_radius, type: Real, causality: parameter, unit: m, start: "xt28:tire.unloaded_radius", min: 0.01,
+  - {name: unloaded_radius, type: Real, causality: parameter, unit: m, start: "vehicle:tire.unloaded_radius", min: 0.01,
      description: "Radius of the unloaded, inflated tire (thesis Appendix B: 724.86 mm)"}
-  - {name: lateral_stiffness, type: Real, causality: parameter, unit: N/m, start: "xt28:tire.lateral_stiffness", min: 1.0,
+  - {name: lateral_stiffness, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.lateral_stiffness", min: 1.0,
      description: "c_y: lateral stiffness of the contact point against the wheel"}
-  - {name: lateral_damping, type: Real, causality: parameter, unit: N.s/m, start: "xt28:tire.lateral_damping", min: 0.0,
+  - {name: lateral_damping, type: Real, causality: parameter, unit: N.s/m, start: "vehicle:tire.lateral_damping", min: 0.0,
      description: "d_y: lateral damping of the contact point against the wheel"}
-  - {name: cornering_coefficient, type: Real, causality: parameter, unit: 1/rad, start: "xt28:tire.cornering_coefficient", min: 1.0e-3,
+  - {name: cornering_coefficient, type: Real, causality: parameter, unit: 1/rad, start: "vehicle:tire.cornering_coefficient", min: 1.0e-3,
      description: "Cornering stiffness per unit normal force: C = c_alpha F_n; relaxation length C / c_y"}
-  - {name: friction, type: Real, causality: parameter, unit: "1", start: "xt28:tire.friction", min: 1.0e-3,
+  - {name: friction, type: Real, causality: parameter, unit: "1", start: "vehicle:tire.friction", min: 1.0e-3,
      description: "Friction coefficient mu: |F_y| <= mu F_n"}
-  - {name: rolling_resistance, type: Real, causality: parameter, unit: "1", start: "xt28:tire.rolling_resistance", min: 0.0, max: 1.0,
+  - {name: rolling_resistance, type: Real, causality: parameter, unit: "1", start: "vehicle:tire.rolling_resistance", min: 0.0, max: 1.0,
      description: "Rolling resistance coefficient f_r: F_x = -f_r F_n tanh(V / rolling_speed)"}
-  - {name: rolling_speed, type: Real, causality: parameter, unit: m/s, start: "xt28:tire.rolling_speed", min: 1.0e-6,
+  - {name: rolling_speed, type: Real, causality: parameter, unit: m/s, start: "vehicle:tire.rolling_speed", min: 1.0e-6,
      description: "Speed below which the rolling resistance fades (it is zero at rest)"}
-  - {name: tandem_ratio, type: Real, causality: parameter, unit: "1", start: "xt28:tire.tandem_ratio", min: 0.0, max: 2.0,
+  - {name: tandem_ratio, type: Real, causality: parameter, unit: "1", start: "vehicle:tire.tandem_ratio", min: 0.0, max: 2.0,
      description: "Length of the row of cams over the contact length 2a"}
-  - {name: nominal_load, type: Real, causality: parameter, unit: N, start: "xt28:tire.nominal_load", min: 1.0,
+  - {name: nominal_load, type: Real, causality: parameter, unit: N, start: "vehicle:tire.nominal_load", min: 1.0,
      description: "Load at which the contact length that sets the distance between the cams is taken"}
-  - {name: contact_length_sqrt, type: Real, causality: parameter, unit: "1", start: "xt28:tire.contact_length_sqrt", min: 0.0,
+  - {name: contact_length_sqrt, type: Real, causality: parameter, unit: "1", start: "vehicle:tire.contact_length_sqrt", min: 0.0,
      description: "q1 of the contact half-length a = r0 (q1 sqrt(rho / r0) + q2 rho / r0)"}
-  - {name: contact_length_linear, type: Real, causality: parameter, unit: "1", start: "xt28:tire.contact_length_linear", min: 0.0,
+  - {name: contact_length_linear, type: Real, causality: parameter, unit: "1", start: "vehicle:tire.contact_length_linear", min: 0.0,
      description: "q2 of the contact half-length a = r0 (q1 sqrt(rho / r0) + q2 rho / r0)"}
   - {name: hub_z, per_wheel: true, type: Real, causality: input, unit: m, start: 0.72486,
      description: "Hub centre height, global Z"}

@@ -8,81 +8,81 @@ description: >-
 model_exchange: true
 sources: [body.c, model.c]
 variables:
-  - {name: chassis_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "xt28:chassis.mass", min: 1.0e-3,
+  - {name: chassis_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "vehicle:chassis.mass", min: 1.0e-3,
      description: "Chassis (sprung) mass incl. payload"}
-  - {name: chassis_cm_x, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:chassis.cm_x",
+  - {name: chassis_cm_x, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:chassis.cm_x",
      description: "Chassis CoM x in the design pose (from the front axle)"}
-  - {name: chassis_cm_z, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:chassis.cm_z",
+  - {name: chassis_cm_z, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:chassis.cm_z",
      description: "Chassis CoM height in the design pose"}
-  - {name: chassis_Ixx, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:chassis.Ixx", min: 1.0e-3,
+  - {name: chassis_Ixx, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:chassis.Ixx", min: 1.0e-3,
      description: "Chassis inertia about x through its CoM"}
-  - {name: chassis_Iyy, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:chassis.Iyy", min: 1.0e-3,
+  - {name: chassis_Iyy, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:chassis.Iyy", min: 1.0e-3,
      description: "Chassis inertia about y through its CoM"}
-  - {name: chassis_Izz, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:chassis.Izz", min: 1.0e-3,
+  - {name: chassis_Izz, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:chassis.Izz", min: 1.0e-3,
      description: "Chassis inertia about z through its CoM"}
-  - {name: chassis_Ixz, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:chassis.Ixz",
+  - {name: chassis_Ixz, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:chassis.Ixz",
      description: "Tensor entry I[0][2] = I[2][0] (= -sum m dx dz)"}
-  - {name: axle_x_front, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:layout.axle_x_front",
+  - {name: axle_x_front, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:layout.axle_x_front",
      description: "Front axle x in the design pose"}
-  - {name: axle_x_middle, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:layout.axle_x_middle",
+  - {name: axle_x_middle, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:layout.axle_x_middle",
      description: "Middle axle x in the design pose"}
-  - {name: axle_x_rear, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:layout.axle_x_rear",
+  - {name: axle_x_rear, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:layout.axle_x_rear",
      description: "Rear axle x in the design pose"}
-  - {name: track, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:layout.track", min: 1.0e-3,
+  - {name: track, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:layout.track", min: 1.0e-3,
      description: "Left-right wheel distance"}
-  - {name: arm_length, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:arm.length", min: 1.0e-3,
+  - {name: arm_length, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:arm.length", min: 1.0e-3,
      description: "Pivot to wheel centre"}
-  - {name: arm_eye_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:arm.eye_distance", min: 1.0e-3,
+  - {name: arm_eye_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:arm.eye_distance", min: 1.0e-3,
      description: "Pivot to the actuator eye on the arm (a)"}
-  - {name: arm_mount_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:arm.mount_distance", min: 1.0e-3,
+  - {name: arm_mount_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:arm.mount_distance", min: 1.0e-3,
      description: "Pivot to the actuator mount on the chassis (b)"}
-  - {name: arm_mount_angle, type: Real, causality: parameter, variability: fixed, unit: rad, start: "xt28:arm.mount_angle",
+  - {name: arm_mount_angle, type: Real, causality: parameter, variability: fixed, unit: rad, start: "vehicle:arm.mount_angle",
      description: "gamma0 of l^2 = a^2 + b^2 - 2ab cos(gamma0 - alpha)"}
-  - {name: arm_mean_angle, type: Real, causality: parameter, variability: fixed, unit: rad, start: "xt28:arm.mean_angle", min: -1.5, max: 1.5,
+  - {name: arm_mean_angle, type: Real, causality: parameter, variability: fixed, unit: rad, start: "vehicle:arm.mean_angle", min: -1.5, max: 1.5,
      description: "Arm angle of the design pose"}
-  - {name: arm_direction_front, type: Real, causality: parameter, variability: fixed, unit: 1, start: "xt28:arm.direction_front", min: -1.0, max: 1.0,
+  - {name: arm_direction_front, type: Real, causality: parameter, variability: fixed, unit: 1, start: "vehicle:arm.direction_front", min: -1.0, max: 1.0,
      description: "+1 wheel ahead of the pivot, -1 behind (front arms)"}
-  - {name: arm_direction_middle, type: Real, causality: parameter, variability: fixed, unit: 1, start: "xt28:arm.direction_middle", min: -1.0, max: 1.0,
+  - {name: arm_direction_middle, type: Real, causality: parameter, variability: fixed, unit: 1, start: "vehicle:arm.direction_middle", min: -1.0, max: 1.0,
      description: "+1 wheel ahead of the pivot, -1 behind (middle arms)"}
-  - {name: arm_direction_rear, type: Real, causality: parameter, variability: fixed, unit: 1, start: "xt28:arm.direction_rear", min: -1.0, max: 1.0,
+  - {name: arm_direction_rear, type: Real, causality: parameter, variability: fixed, unit: 1, start: "vehicle:arm.direction_rear", min: -1.0, max: 1.0,
      description: "+1 wheel ahead of the pivot, -1 behind (rear arms)"}
-  - {name: arm_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "xt28:arm.mass", min: 1.0e-3,
+  - {name: arm_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "vehicle:arm.mass", min: 1.0e-3,
      description: "Mass of one pendulum arm"}
-  - {name: arm_cm_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:arm.cm_distance", min: 0.0,
+  - {name: arm_cm_distance, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:arm.cm_distance", min: 0.0,
      description: "Pivot to the arm's CoM along the arm"}
-  - {name: arm_inertia_along, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:arm.inertia_along", min: 0.0,
+  - {name: arm_inertia_along, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:arm.inertia_along", min: 0.0,
      description: "Arm inertia about its own axis (through its CoM)"}
-  - {name: arm_inertia_lateral, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:arm.inertia_lateral", min: 0.0,
+  - {name: arm_inertia_lateral, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:arm.inertia_lateral", min: 0.0,
      description: "Arm inertia about the lateral (pivot) axis through its CoM"}
-  - {name: arm_inertia_normal, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:arm.inertia_normal", min: 0.0,
+  - {name: arm_inertia_normal, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:arm.inertia_normal", min: 0.0,
      description: "Arm inertia about the normal axis through its CoM"}
-  - {name: wheel_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "xt28:wheel.mass", min: 1.0e-3,
+  - {name: wheel_mass, type: Real, causality: parameter, variability: fixed, unit: kg, start: "vehicle:wheel.mass", min: 1.0e-3,
      description: "Rim + tire mass (point mass at the hub)"}
-  - {name: wheel_inertia_diameter, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "xt28:wheel.inertia_diameter", min: 0.0,
+  - {name: wheel_inertia_diameter, type: Real, causality: parameter, variability: fixed, unit: kg.m2, start: "vehicle:wheel.inertia_diameter", min: 0.0,
      description: "Wheel inertia about a diameter (spin inertia is not modelled: spin is free)"}
-  - {name: underside_below_pivot, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:arm.underside_below_pivot",
+  - {name: underside_below_pivot, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:arm.underside_below_pivot",
      description: "Chassis underside below the arm pivot (clearance = pivot Z - this)"}
-  - {name: design_hub_height, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:tire.design_hub_height", min: 0.0,
+  - {name: design_hub_height, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:tire.design_hub_height", min: 0.0,
      description: "Hub height of the design pose"}
-  - {name: tire_k_static, type: Real, causality: parameter, variability: fixed, unit: N/m, start: "xt28:tire.stiffness", min: 1.0e-3,
+  - {name: tire_k_static, type: Real, causality: parameter, variability: fixed, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0e-3,
      description: "Linear tire stiffness used only to place the initial equilibrium"}
-  - {name: tire_r0, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:tire.unloaded_radius", min: 1.0e-3,
+  - {name: tire_r0, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:tire.unloaded_radius", min: 1.0e-3,
      description: "Unloaded tire radius used only to place the initial equilibrium"}
-  - {name: seat_x, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:seat.x",
+  - {name: seat_x, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:seat.x",
      description: "Seat point x in the design pose"}
-  - {name: seat_y, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:seat.y",
+  - {name: seat_y, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:seat.y",
      description: "Seat point y in the design pose"}
-  - {name: seat_z, type: Real, causality: parameter, variability: fixed, unit: m, start: "xt28:seat.z",
+  - {name: seat_z, type: Real, causality: parameter, variability: fixed, unit: m, start: "vehicle:seat.z",
      description: "Seat point z in the design pose"}
-  - {name: speed, type: Real, causality: parameter, variability: fixed, unit: m/s, start: "xt28:drive.speed_iso",
+  - {name: speed, type: Real, causality: parameter, variability: fixed, unit: m/s, start: "vehicle:drive.speed_iso",
      description: "Travel speed: initial X velocity and drive servo set point"}
-  - {name: drive_damping, type: Real, causality: parameter, variability: fixed, unit: N.s/m, start: "xt28:drive.servo_damping", min: 0.0,
+  - {name: drive_damping, type: Real, causality: parameter, variability: fixed, unit: N.s/m, start: "vehicle:drive.servo_damping", min: 0.0,
      description: "Drive speed-servo gain: F = -c (vX - speed) - k_i q_drive along chassis x, shared by the 6 hubs"}
-  - {name: drive_integral_gain, type: Real, causality: parameter, variability: fixed, unit: N/m, start: "xt28:drive.servo_integral_gain", min: 0.0,
+  - {name: drive_integral_gain, type: Real, causality: parameter, variability: fixed, unit: N/m, start: "vehicle:drive.servo_integral_gain", min: 0.0,
      description: "Drive speed-servo integral gain k_i on q_drive, the integral of (vX - speed): holds the mean speed against rolling resistance"}
-  - {name: gravity, type: Real, causality: parameter, variability: fixed, unit: m/s2, start: "xt28:environment.gravity", min: 0.0,
+  - {name: gravity, type: Real, causality: parameter, variability: fixed, unit: m/s2, start: "vehicle:environment.gravity", min: 0.0,
      description: "Gravitational acceleration (along -Z)"}
-  - {name: arm_angle_init, type: Real, causality: parameter, variability: fixed, unit: rad, start: "xt28:arm.mean_angle", min: -1.5, max: 1.5,
+  - {name: arm_angle_init, type: Real, causality: parameter, variability: fixed, unit: rad, start: "vehicle:arm.mean_angle", min: -1.5, max: 1.5,
      description: "Initial angle of every arm (static equilibrium placement)"}
   - {name: init_roll_rate, type: Real, causality: parameter, variability: fixed, unit: rad/s, start: 0.0,
      description: "Initial chassis angular velocity, x component (test parameter)"}
@@ -96,9 +96,9 @@ variables:
      description: "Initial rate of every arm (test parameter; 0 when arms_locked)"}
   - {name: relaxation_rate, type: Real, causality: parameter, variability: fixed, unit: 1/s, start: 0.0, min: 0.0,
      description: "Static-solve aid, 0 for dynamics: mass-proportional damping du/dt -= r u on every generalized speed (a dashpot to the ground on each body, in proportion to its mass). Velocities vanish at rest, so every equilibrium is unchanged; the optimizer's slope test uses it to settle in a fraction of the time"}
-  - {name: rolling_resistance, type: Real, causality: parameter, variability: fixed, unit: "1", start: "xt28:tire.rolling_resistance", min: 0.0, max: 1.0,
+  - {name: rolling_resistance, type: Real, causality: parameter, variability: fixed, unit: "1", start: "vehicle:tire.rolling_resistance", min: 0.0, max: 1.0,
      description: "The tires' rolling resistance coefficient (bound to the tire's): the machine starts in equilibrium at speed, the drive holding it"}
-  - {name: rolling_speed, type: Real, causality: parameter, variability: fixed, unit: m/s, start: "xt28:tire.rolling_speed", min: 1.0e-6,
+  - {name: rolling_speed, type: Real, causality: parameter, variability: fixed, unit: m/s, start: "vehicle:tire.rolling_speed", min: 1.0e-6,
      description: "Speed below which the tires' rolling resistance fades (bound to the tire's)"}
   - {name: integrator_order, type: Integer, causality: parameter, variability: fixed, start: 4, min: 2, max: 4,
      description: "Internal integrator: 4 = classic RK4 (default), 2 = explicit midpoint rule (two derivative evaluations per substep instead of four; the inputs are held over a step, so the body's own motion within 1 ms is smooth and order 2 is accurate enough for optimization runs; 3 is refused)"}

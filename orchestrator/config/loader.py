@@ -118,7 +118,14 @@ def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
 
 def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
     """`components.*.fmu`, and String parameters written as './x' or '../x', become absolute paths
-    relative to the YAML file that wrote them (so a config works from any working directory)."""
+    relative to the YAML file that wrote them (so a config works from any working directory); so do
+    the values of `slope_test.standing` written so."""
+    slope_test = data.get("slope_test")
+    if isinstance(slope_test, dict) and isinstance(slope_test.get("standing"), dict):
+        standing = slope_test["standing"]
+        for name, value in standing.items():
+            if isinstance(value, str) and value.startswith(("./", "../")):
+                standing[name] = str((base / value).resolve())
     components = data.get("components")
     if not isinstance(components, dict):
         return

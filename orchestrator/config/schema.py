@@ -14,10 +14,9 @@ from pydantic import Field, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
 from orchestrator.config.validation import Strict, error_origin, validated
-from orchestrator.errors import InputError
+from orchestrator.config.vehicle import Topology
 
 ParameterValue = float | int | bool | str
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
 _SIGNAL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z0-9_*?\[\]()]+$")
 
 
@@ -29,7 +28,9 @@ class Component(Strict):
 
 
 class Connection(Strict):
-    """`from: body.hub_x_*` `to: road.hub_x_*`: a `*` expands to the six wheel suffixes."""
+    """`from: body.hub_z` `to: tire.hub_z`; or, with one `*` on each side, `from: body.hub_x_*`
+    `to: road.hub_x_*`: every output of the source that matches, to the input with the same text in
+    place of the `*` (one connection per wheel, without the tool knowing the wheels)."""
 
     source: str = Field(alias="from")
     target: str = Field(alias="to")
@@ -38,8 +39,14 @@ class Connection(Strict):
     @classmethod
     def _component_dot_variable(cls, v: str) -> str:
         if not _SIGNAL.match(v):
-            raise ValueError(f"'{v}' is not COMPONENT.VARIABLE (a '*' stands for the wheel suffix)")
+            raise ValueError(f"'{v}' is not COMPONENT.VARIABLE (a '*' matches part of the variable name)")
         return v
+
+    @model_validator(mode="after")
+    def _one_star_each_side(self) -> "Connection":
+        if ("*" in self.source or "*" in self.target) and (self.source.count("*") != 1 or self.target.count("*") != 1):
+            raise ValueError(f"'{self.source}' -> '{self.target}': use one '*' on each side, or none")
+        return self
 
 
 class Experiment(Strict):
@@ -84,9 +91,11 @@ class Record(Strict):
 
 
 class SeatSignals(Strict):
-    x: str = "body.seat_ax"
-    y: str = "body.seat_ay"
-    z: str = "body.seat_az"
+    """The seat accelerations, m/s2, chassis axes; an axis left null is not measured."""
+
+    x: str | None = None
+    y: str | None = None
+    z: str | None = None
 
 
 class MetricsConfig(Strict):
@@ -95,7 +104,7 @@ class MetricsConfig(Strict):
     enabled: bool = Field(True, description="false: a system without a seat or tires (a test fixture), or a "
                                             "smoke test too short for the weighting filters")
     seat: SeatSignals = Field(default_factory=SeatSignals, description="seat accelerations, m/s2, chassis axes")
-    tire_forces: str = Field("tire.tire_fz_*", description="pattern of the vertical tire forces, N")
+    tire_forces: str | None = Field(None, description="pattern of the vertical tire forces, N (null: not measured)")
     tire_static: str | None = Field(
         None, description="pattern of the static loads (same wheel order); default: each force's first "
                           "sample, the settled static equilibrium at the start of the run")
@@ -103,10 +112,42 @@ class MetricsConfig(Strict):
     skip: float = Field(0.0, ge=0.0, description="seconds at the start left out of every metric")
 
 
+class SlopeTest(Strict):
+    """How a static slope test drives this system (the optimizer's `slope:` constraint): the machine
+    stands on a flat road whose right side rises by track_width·tan(angle) over `tilt_time`, relaxes
+    to rest, and the wheel loads normal to the ground are summed on each side (`topology:` says which)."""
+
+    standing: dict[str, ParameterValue] = Field(
+        default_factory=dict, description="COMPONENT.PARAMETER: value that makes the machine stand still on flat ground")
+    track_width: str = Field(description="COMPONENT.PARAMETER: the lateral distance the tilt height is "
+                                         "measured over, m")
+    tilt_height: str = Field(description="COMPONENT.PARAMETER: the height the right side rises, m")
+    tilt_time: str = Field(description="COMPONENT.PARAMETER: seconds the rise takes")
+    relaxation_rate: str = Field(description="COMPONENT.PARAMETER: the body's mass-proportional damping, 1/s")
+    roll: str = Field(description="COMPONENT.OUTPUT: the body's roll angle, rad")
+    wheel_load: str = Field(description="COMPONENT.OUTPUT pattern, '*' standing for the wheel: the load "
+                                        "normal to the ground, N")
+
+    @model_validator(mode="after")
+    def _names(self) -> "SlopeTest":
+        for key in ("track_width", "tilt_height", "tilt_time", "relaxation_rate", "roll", "wheel_load"):
+            value = getattr(self, key)
+            if value.count(".") != 1:
+                raise ValueError(f"{key}: '{value}' is not COMPONENT.NAME")
+        if self.wheel_load.count("*") != 1:
+            raise ValueError(f"wheel_load: '{self.wheel_load}' needs one '*' standing for the wheel")
+        for target in self.standing:
+            if target.count(".") != 1:
+                raise ValueError(f"standing: '{target}' is not COMPONENT.PARAMETER")
+        return self
+
+
 class RunConfig(Strict):
     description: str = ""
     seed: int | None = Field(None, description="given to every component with a 'seed' parameter unless set there")
     vehicle: dict[str, Any] = Field(default_factory=dict, description="vehicle data (configs/xt28.yaml)")
+    topology: Topology | None = Field(None, description="the machine's wheels (configs/xt28.yaml)")
+    slope_test: SlopeTest | None = Field(None, description="how the optimizer's slope test drives this system")
     components: dict[str, Component]
     bindings: dict[str, dict[str, str | None]] = Field(
         default_factory=dict, description="target component -> {target parameter: source COMPONENT.PARAMETER}: "
@@ -126,24 +167,9 @@ class RunConfig(Strict):
         return v
 
 
-def expand_wheels(connection: Connection) -> list[tuple[str, str]]:
-    """One connection, or six when its ends carry `*` (the wheel suffix)."""
-    if "*" not in connection.source and "*" not in connection.target:
-        return [(connection.source, connection.target)]
-    if connection.source.count("*") != 1 or connection.target.count("*") != 1:
-        raise ValueError(f"'{connection.source}' -> '{connection.target}': use one '*' on each side")
-    return [(connection.source.replace("*", w), connection.target.replace("*", w)) for w in WHEELS]
-
-
 def parse_run_config(loaded: LoadedConfig) -> RunConfig:
     """Validate the merged data; one clear InputError (exit 2) for the first problem."""
-    config = validated(RunConfig, loaded.data, lambda error: error_origin(loaded, error))
-    for k, connection in enumerate(config.connections):
-        try:
-            expand_wheels(connection)
-        except ValueError as e:
-            raise InputError(f"{loaded.origin(('connections', str(k)))}: connections.{k}: {e}") from None
-    return config
+    return validated(RunConfig, loaded.data, lambda error: error_origin(loaded, error))
 
 
 def read_run_config(path: str, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:

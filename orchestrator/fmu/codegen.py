@@ -192,8 +192,9 @@ def model_vars_header(table: ModelTable) -> str:
     for type_name, prefix in _PREFIX.items():
         for v in table.of_type(type_name):
             out.append(f"#define {prefix}_{v.c_name} {v.index}")
-            if v.name.endswith("_fl") and f"{v.name[:-3]}_rr" in table.by_name():
-                out.append(f"#define {prefix}_{v.c_name[:-3]}(w) ({prefix}_{v.c_name} + (w))")
+            if v.wheel == 0:  # NAME_<first wheel>: NAME(w) indexes the per-wheel block
+                suffix = len(v.name) - v.name.rindex("_")
+                out.append(f"#define {prefix}_{v.c_name[:-suffix]}(w) ({prefix}_{v.c_name} + (w))")
     out.append("#endif")
     return "\n".join(out) + "\n"
 

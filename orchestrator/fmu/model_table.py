@@ -15,10 +15,9 @@ from pydantic import BaseModel, ConfigDict, field_validator
 
 from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.config.validation import validated
-from orchestrator.config.vehicle import is_reference, resolve_reference
+from orchestrator.config.vehicle import is_reference, load_topology, resolve_reference
 from orchestrator.errors import InputError, did_you_mean
 
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
 TYPES = ("Real", "Integer", "Boolean", "String")
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local")
 VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
@@ -98,6 +97,7 @@ class Variable:
     state: bool = False
     derivative_of: str | None = None
     on_demand: bool = False  # a Real output the model computes only when an importer reads it
+    wheel: int | None = None  # position in the vehicle's wheel order, for a per-wheel row
 
     @property
     def c_name(self) -> str:
@@ -193,9 +193,9 @@ def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[V
             raise _fail(path, f"variable '{spec.name}'", f"start {start} is outside [{spec.min}, {spec.max}]")
     if start is not None and spec.allowed is not None and start not in spec.allowed:
         raise _fail(path, f"variable '{spec.name}'", f"start '{start}' is not one of {', '.join(spec.allowed)}")
-    suffixes = [f"_{w}" for w in WHEELS] if spec.per_wheel else [""]
+    suffixes = [f"_{w}" for w in load_topology().names] if spec.per_wheel else [""]
     expanded = []
-    for suffix in suffixes:
+    for wheel, suffix in enumerate(suffixes):
         depends = [d + suffix if d in per_wheel_names else d for d in spec.depends]
         expanded.append(
             Variable(
@@ -212,6 +212,7 @@ def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[V
                 allowed=spec.allowed,
                 state=spec.state,
                 on_demand=spec.on_demand,
+                wheel=wheel if spec.per_wheel else None,
             )
         )
     return expanded

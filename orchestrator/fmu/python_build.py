@@ -39,7 +39,7 @@ from pydantic import BaseModel, ConfigDict
 
 from orchestrator.config.loader import read_yaml_mapping
 from orchestrator.config.validation import validated
-from orchestrator.config.vehicle import vehicle_file
+from orchestrator.config.vehicle import load_topology, vehicle_file
 from orchestrator.errors import BuildError, InputError
 from orchestrator.fmu import codegen, model_table
 from orchestrator.fmu.build import BuildResult
@@ -98,12 +98,14 @@ def _check_table(path: Path, table: ModelTable) -> None:
 
 
 def variables_json(model_name: str, description: str, table: ModelTable) -> str:
-    """The table as the slave reads it: every scalar variable in value-reference order."""
+    """The table as the slave reads it: every scalar variable in value-reference order, and the
+    vehicle's wheels (name -> axle, side) in the order of the per-wheel variables."""
     rows = [{"name": v.name, "type": v.type, "causality": v.causality, "variability": v.variability,
              "start": v.start, "min": v.min, "max": v.max, "allowed": v.allowed, "unit": v.unit,
              "depends": v.depends, "vr": v.vr, "description": v.description} for v in table.variables]
+    wheels = {name: wheel.model_dump() for name, wheel in load_topology().wheels.items()}
     return json.dumps({"model": model_name, "description": description, "table": table.name,
-                       "variables": rows}, indent=1) + "\n"
+                       "wheels": wheels, "variables": rows}, indent=1) + "\n"
 
 
 def model_description(model_name: str, description: str, table: ModelTable, pythonfmu_version: str) -> str:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from orchestrator.config.schema import MetricsConfig
+from orchestrator.config.schema import MetricsConfig, SeatSignals
 from orchestrator.errors import InputError
 from orchestrator.metrics.directive import directive_2002_44
 from orchestrator.metrics.seat import SEAT_METRIC_NAMES, minimum_duration, seat_metrics
@@ -40,11 +40,15 @@ def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[st
     metric's signal not among the `recorded` ones; `where` names the file and key of the run's length."""
     if not criteria.enabled:
         return
-    for axis in "xyz":
-        if getattr(criteria.seat, axis) not in recorded:
-            raise InputError(f"metrics.seat.{axis}: signal '{getattr(criteria.seat, axis)}' is not in the time series")
-    forces = _matching(recorded, criteria.tire_forces, "tire_forces")
-    if criteria.tire_static is not None:
+    named = [getattr(criteria.seat, axis) for axis in "xyz"]
+    if all(name is None for name in named) and criteria.tire_forces is None:
+        raise InputError("metrics: no signal named (metrics.seat.x/y/z, metrics.tire_forces); name the seat "
+                         "accelerations and tire forces, or set metrics.enabled=false")
+    for axis, name in zip("xyz", named):
+        if name is not None and name not in recorded:
+            raise InputError(f"metrics.seat.{axis}: signal '{name}' is not in the time series")
+    forces = _matching(recorded, criteria.tire_forces, "tire_forces") if criteria.tire_forces else []
+    if criteria.tire_static is not None and criteria.tire_forces is not None:
         statics = _matching(recorded, criteria.tire_static, "tire_static")
         if len(statics) != len(forces):
             raise InputError(f"metrics.tire_static: '{criteria.tire_static}' matches {len(statics)} signals for "
@@ -69,11 +73,40 @@ def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
     if time[-1] - time[0] <= criteria.skip:
         raise InputError(f"metrics.skip: {criteria.skip:g} s leaves nothing of the {time[-1] - time[0]:g} s series")
     fs = 1.0 / float(np.median(np.diff(time)))
-    static_rows = frame.iloc[0]
     kept = frame[time >= time[0] + criteria.skip - 1e-12]
     seat = criteria.seat
-    result: dict = seat_metrics(_column(kept, seat.x, "seat.x"), _column(kept, seat.y, "seat.y"),
-                                _column(kept, seat.z, "seat.z"), fs, exposure=criteria.exposure)
+    result = _seat(kept, seat, fs, criteria.exposure)
+    signals: dict = {"seat": [seat.x, seat.y, seat.z]}
+    if criteria.tire_forces is None:
+        result.update(tire_force_rms={}, tire_force_rms_sum=None)
+        result.setdefault("undefined", {})["tire_force_rms_sum"] = "not measured (metrics.tire_forces is null)"
+    else:
+        per_wheel, forces = _tire_loads(frame, kept, criteria)
+        result.update(tire_force_rms=per_wheel, tire_force_rms_sum=float(sum(per_wheel.values())))
+        signals.update(tire_forces=forces, tire_static=criteria.tire_static or "first sample of each force")
+    result["directive_2002_44"] = directive_2002_44(a8=result["a8"], vdv8=result["vdv_8h"])
+    result["sampling_rate"] = fs
+    result["signals"] = signals
+    return result
+
+
+def _seat(kept: pd.DataFrame, seat: SeatSignals, fs: float, exposure: float | None) -> dict:
+    """The seat metrics; an axis whose signal is null is not measured: it adds nothing to the totals
+    and its own metrics are null, with the reason under "undefined"."""
+    named = {axis: getattr(seat, axis) for axis in "xyz"}
+    signals = [_column(kept, name, f"seat.{axis}") if name is not None else np.zeros(len(kept))
+               for axis, name in named.items()]
+    result: dict = seat_metrics(*signals, fs, exposure=exposure)
+    for axis in (axis for axis, name in named.items() if name is None):
+        for metric in (f"a_w{axis}", f"vdv_{axis}", f"crest_{axis}", f"mtvv_{axis}"):
+            result[metric] = None
+            result.setdefault("undefined", {})[metric] = f"not measured (metrics.seat.{axis} is null)"
+    return result
+
+
+def _tire_loads(frame: pd.DataFrame, kept: pd.DataFrame, criteria: MetricsConfig) -> tuple[dict, list[str]]:
+    """RMS of each dynamic tire force about its static load, N, and the forces' signal names."""
+    static_rows = frame.iloc[0]
     forces = _matching(list(frame.columns), criteria.tire_forces, "tire_forces")
     if criteria.tire_static is None:
         static = {name: float(static_rows[name]) for name in forces}
@@ -82,23 +115,18 @@ def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
         if len(statics) != len(forces):
             raise InputError(f"metrics.tire_static: {len(statics)} signals for {len(forces)} tire forces")
         static = {force: float(kept[name].iloc[0]) for force, name in zip(forces, statics)}
-    per_wheel = tire_load_rms({name: kept[name].to_numpy() for name in forces}, static)
-    result["tire_force_rms"] = per_wheel
-    result["tire_force_rms_sum"] = float(sum(per_wheel.values()))
-    result["directive_2002_44"] = directive_2002_44(a8=result["a8"], vdv8=result["vdv_8h"])
-    result["sampling_rate"] = fs
-    result["signals"] = {"seat": [seat.x, seat.y, seat.z], "tire_forces": forces,
-                         "tire_static": criteria.tire_static or "first sample of each force"}
-    return result
+    return tire_load_rms({name: kept[name].to_numpy() for name in forces}, static), forces
 
 
 def metric_lines(metrics: dict) -> list[str]:
     """A short human summary of the metrics."""
     flags = metrics["directive_2002_44"]
     exceeded = [k for k, v in flags.items() if v]
+    a_w = " / ".join("-" if metrics[f"a_w{axis}"] is None else f"{metrics[f'a_w{axis}']:.3f}" for axis in "xyz")
+    tires = metrics["tire_force_rms_sum"]
     return [
-        f"  ISO 2631-1: a_w x/y/z {metrics['a_wx']:.3f} / {metrics['a_wy']:.3f} / {metrics['a_wz']:.3f} m/s2, "
+        f"  ISO 2631-1: a_w x/y/z {a_w} m/s2, "
         f"a_v {metrics['a_v']:.3f} m/s2, VDV(8h) {metrics['vdv_8h']:.2f} m/s^1.75, A(8) {metrics['a8']:.3f} m/s2",
         f"  Directive 2002/44/EC: {'exceeds ' + ', '.join(exceeded) if exceeded else 'below the action values'}; "
-        f"sum of RMS dynamic tire forces {metrics['tire_force_rms_sum']:,.0f} N",
+        + (f"sum of RMS dynamic tire forces {tires:,.0f} N" if tires is not None else "tire forces not measured"),
     ]

@@ -13,6 +13,7 @@ import math
 import os
 import socket
 import time
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -22,12 +23,8 @@ from orchestrator.errors import CosimError, InputError, did_you_mean
 from orchestrator.master import Simulator
 from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
-from orchestrator.paths import configs_dir
 from orchestrator.system import System, build_system
 from orchestrator.system.bindings import bound_source
-
-LEFT, RIGHT = ("fl", "ml", "rl"), ("fr", "mr", "rr")
-
 
 def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
@@ -44,9 +41,8 @@ def design_parameters(config: OptimizeConfig, x: np.ndarray) -> dict[tuple[str, 
 
 
 # An evaluation reads only the metrics' signals (recorded whatever the patterns say) and, in the
-# slope test, the tire loads and the roll: recording the base run's other signals would only cost.
+# slope test, the wheel loads and the roll: recording the base run's other signals would only cost.
 BASE_RECORD = "record.signals=[]"
-SLOPE_RECORD = "record.signals=[body.roll, tire.normal_force_*, tire.tire_fz_*]"
 
 
 def build_base_system(config: OptimizeConfig) -> System:
@@ -54,28 +50,61 @@ def build_base_system(config: OptimizeConfig) -> System:
     return build_system(run_config, loaded)
 
 
-def slope_overrides(config: OptimizeConfig, track: float) -> list[str]:
-    """The base run turned into the static slope test: standing, flat road rising on the right."""
+def _parameter_override(target: str, value: object) -> str:
+    """`--set` text giving COMPONENT.PARAMETER `target` the value (a float exactly, by its repr)."""
+    component, parameter = target.split(".")
+    return f"components.{component}.parameters.{parameter}={value if isinstance(value, str) else repr(value)}"
+
+
+@dataclass(frozen=True)
+class SlopeSetup:
+    """The slope test of one base system: its run overrides and the signals it reads."""
+
+    overrides: list[str]
+    roll: str
+    left: list[str]  # wheel-load signals of the left side
+    right: list[str]
+
+
+def slope_setup(config: OptimizeConfig, system: System) -> SlopeSetup:
+    """The base run turned into the static slope test as the base config's `slope_test:` says:
+    standing on a flat road whose right side rises by track_width·tan(angle)."""
+    roles, topology = system.config.slope_test, system.config.topology
+    if roles is None or topology is None:
+        missing = "slope_test" if roles is None else "topology"
+        raise InputError(f"base {config.base}: the slope test (slope.enabled) needs the base config's "
+                         f"'{missing}:' section (as in configs/xt28.yaml), or set slope.enabled=false")
+    where = f"base {config.base}: slope_test."
+    check_parameter_target(f"{where}track_width:", roles.track_width, system, settable=False)
+    for key in ("tilt_height", "tilt_time", "relaxation_rate"):
+        check_parameter_target(f"{where}{key}:", getattr(roles, key), system)
+    for target in roles.standing:
+        check_parameter_target(f"{where}standing:", target, system)
+    component, parameter = roles.track_width.split(".")
+    track_component = system.components[system.index(component)]
+    track = float(track_component.parameters.get(parameter, track_component.variable(parameter).start))
     slope = config.slope
     height = track * math.tan(math.radians(slope.angle_deg))
-    return [
+    loads = {side: [roles.wheel_load.replace("*", w) for w in topology.on_side(side)] for side in ("left", "right")}
+    overrides = [
         *config.base_overrides,
-        "components.body.parameters.speed=0.0",
-        "components.road.parameters.mode=csv",
-        f"components.road.parameters.profile_file={configs_dir() / 'roads' / 'flat.csv'}",
-        f"components.road.parameters.tilt_height={height!r}",
-        f"components.road.parameters.tilt_time={slope.ramp!r}",
-        f"components.body.parameters.relaxation_rate={slope.relaxation_rate!r}",
+        *(_parameter_override(target, value) for target, value in roles.standing.items()),
+        _parameter_override(roles.tilt_height, height),
+        _parameter_override(roles.tilt_time, slope.ramp),
+        _parameter_override(roles.relaxation_rate, slope.relaxation_rate),
         "experiment.start=0.0",
         f"experiment.step={slope.step!r}",
         f"experiment.stop={slope.ramp + slope.settle!r}",
         "metrics.enabled=false",
-        SLOPE_RECORD,
+        f"record.signals=[{', '.join([roles.roll, *loads['left'], *loads['right']])}]",
     ]
+    return SlopeSetup(overrides, roles.roll, loads["left"], loads["right"])
 
 
-def check_parameter_target(where: str, target: str, system: System) -> None:
-    """`target` (COMPONENT.PARAMETER) names a real parameter of the system; `where` says who named it."""
+def check_parameter_target(where: str, target: str, system: System, settable: bool = True) -> None:
+    """`target` (COMPONENT.PARAMETER) names a real parameter of the system, and one not bound to
+    another (a value set there would be overridden) unless only read (`settable` false); `where`
+    says who named it."""
     components = {c.name: c for c in system.components}
     component, parameter = target.split(".")
     if component not in components:
@@ -86,7 +115,7 @@ def check_parameter_target(where: str, target: str, system: System) -> None:
         raise InputError(f"{where} '{target}': {component} has no parameter '{parameter}'"
                          f"{did_you_mean(parameter, names)}")
     source = bound_source(system.bindings, (component, parameter))
-    if source:
+    if source and settable:
         raise InputError(f"{where} '{target}': {target} is bound to {source[0]}.{source[1]} in the base run's "
                          f"bindings; vary {source[0]}.{source[1]} and {target} follows")
 
@@ -139,9 +168,10 @@ class CosimEvaluator:
         self.metrics_config = system.config.metrics
         self.simulator = Simulator(system)
         self.slope_simulator = None
+        self.slope: SlopeSetup | None = None
         if config.uses_slope:
-            track = float(system.components[system.index("road")].fmu.variables["track_width"].start)
-            run_config, loaded = read_run_config(config.base, slope_overrides(config, track))
+            self.slope = slope_setup(config, system)
+            run_config, loaded = read_run_config(config.base, self.slope.overrides)
             self.slope_simulator = Simulator(build_system(run_config, loaded))
         self.slope_settings = {tuple(target.split(".")): value for target, value in config.slope.parameters.items()}
 
@@ -152,10 +182,10 @@ class CosimEvaluator:
         if not result.ok:
             raise CosimError(f"slope test: {result.reason}")
         n = max(1, int(round(self.config.slope.average / self.slope_simulator.system.config.experiment.step)))
-        left = sum(result.signal(f"tire.normal_force_{w}")[-n:].mean() for w in LEFT)
-        right = sum(result.signal(f"tire.normal_force_{w}")[-n:].mean() for w in RIGHT)
+        left = sum(result.signal(name)[-n:].mean() for name in self.slope.left)
+        right = sum(result.signal(name)[-n:].mean() for name in self.slope.right)
         return {"slope_load_transfer": float((left - right) / (left + right)),
-                "slope_roll": float(result.signal("body.roll")[-n:].mean())}
+                "slope_roll": float(result.signal(self.slope.roll)[-n:].mean())}
 
     def metrics(self, x: np.ndarray) -> dict[str, Any]:
         parameters = design_parameters(self.config, x)

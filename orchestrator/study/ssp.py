@@ -57,7 +57,7 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from orchestrator.config.loader import LoadedConfig, apply_override
-from orchestrator.config.schema import RunConfig, expand_wheels, parse_run_config, read_run_config
+from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import extract_once
 
@@ -213,13 +213,12 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
                     units[unit] = base
             _typed(connector, SSC_NS, kind, unit=unit)
     connections = ET.SubElement(ssd_system, _q(SSD_NS, "Connections"))
-    for connection in config.connections:
-        for source, target in expand_wheels(connection):
-            start_element, _, start_connector = source.partition(".")
-            end_element, _, end_connector = target.partition(".")
-            ET.SubElement(connections, _q(SSD_NS, "Connection"), {
-                "startElement": start_element, "startConnector": start_connector,
-                "endElement": end_element, "endConnector": end_connector})
+    for link in system.links:
+        start_element, _, start_connector = link.source_name.partition(".")
+        end_element, _, end_connector = link.target_name.partition(".")
+        ET.SubElement(connections, _q(SSD_NS, "Connection"), {
+            "startElement": start_element, "startConnector": start_connector,
+            "endElement": end_element, "endConnector": end_connector})
     if units:
         ssd_units = ET.SubElement(root, _q(SSD_NS, "Units"))
         for name in sorted(units):

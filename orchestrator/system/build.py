@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import fnmatch
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from orchestrator.config.loader import LoadedConfig
-from orchestrator.config.schema import RunConfig, expand_wheels
+from orchestrator.config.schema import Connection, RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import UnpackedFmu, unpack
 from orchestrator.system.bindings import Key, bound_values, read_bindings
@@ -158,13 +159,37 @@ def _endpoint(components: dict[str, int], system: list[Component], text: str, wh
     return components[component_name], variable
 
 
+def expand_connection(connection: Connection, index: dict[str, int], system: list[Component],
+                      where: str) -> list[tuple[str, str]]:
+    """The (source, target) pairs of one connection: itself, or, with a `*` on each side, one pair per
+    output of the source component whose name the source pattern matches, in the FMU's order, each
+    to the target with the matched text in place of the `*`."""
+    if "*" not in connection.source:
+        return [(connection.source, connection.target)]
+    component_name, _, pattern = connection.source.partition(".")
+    if component_name not in index:
+        raise InputError(f"{where} (from: {connection.source}): unknown component '{component_name}'"
+                         f"{did_you_mean(component_name, index)}; components: {', '.join(index)}")
+    head, _, tail = pattern.partition("*")
+    matcher = re.compile(re.escape(head) + "(.+)" + re.escape(tail))
+    fmu = system[index[component_name]].fmu
+    pairs = [(f"{component_name}.{v.name}", connection.target.replace("*", match.group(1)))
+             for v in fmu.description.modelVariables
+             if v.causality == "output" and (match := matcher.fullmatch(v.name))]
+    if not pairs:
+        outputs = [v.name for v in fmu.description.modelVariables if v.causality == "output"]
+        raise InputError(f"{where} (from: {connection.source}): '{pattern}' matches no output of "
+                         f"{component_name} ({fmu.path.name}){did_you_mean(pattern.replace('*', ''), outputs)}")
+    return pairs
+
+
 def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[Link]:
     index = {c.name: k for k, c in enumerate(system)}
     links: list[Link] = []
     fed: dict[str, str] = {}
     for k, connection in enumerate(config.connections):
         where = _origin(loaded, "connections", str(k))
-        for source, target in expand_wheels(connection):
+        for source, target in expand_connection(connection, index, system, where):
             s, source_var = _endpoint(index, system, source, f"{where} (from: {source})", "from")
             t, target_var = _endpoint(index, system, target, f"{where} (to: {target})", "to")
             if source_var.type != target_var.type:
@@ -243,7 +268,8 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
     needed = [(signal, ("experiment", "limits", signal)) for signal in config.experiment.limits]
     patterns = []
     if config.metrics.enabled:
-        needed += [(getattr(config.metrics.seat, axis), ("metrics", "seat", axis)) for axis in "xyz"]
+        needed += [(getattr(config.metrics.seat, axis), ("metrics", "seat", axis)) for axis in "xyz"
+                   if getattr(config.metrics.seat, axis) is not None]
         patterns = [("tire_forces", config.metrics.tire_forces), ("tire_static", config.metrics.tire_static)]
     for key, pattern in patterns:
         if pattern is not None:

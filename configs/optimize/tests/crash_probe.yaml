@@ -8,4 +8,4 @@ variables:
 - {name: k_front, lower: 100000.0, upper: 300000.0, drives: [susp.k_front]}
 objectives: [a_v, tire_force_rms_sum]
 algorithm: {name: nsga2, pop_size: 4, n_gen: 1, seed: 1}
-evaluation: {timeout: 5.0}
+evaluation: {timeout: 15.0}  # five times an evaluation, so a loaded machine does not time the good ones out

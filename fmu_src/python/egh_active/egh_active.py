@@ -34,9 +34,6 @@ from egh_active_law import (arm_actuator_force_from_vertical, arm_actuator_lever
                             tire_force_estimate)
 
 VARIABLES_FILE = "variables.json"
-WHEELS = ("fl", "fr", "ml", "mr", "rl", "rr")
-AXLES = ("front", "front", "middle", "middle", "rear", "rear")
-SIDES = ("left", "right", "left", "right", "left", "right")
 GAINS = ("b_s", "b_g", "k_g", "b_p", "k_c", "k_l")
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -62,6 +59,9 @@ class EghActive(Fmi2Slave):
         self.modelName = spec["model"]
         self.description = spec["description"]
         self.table = spec["variables"]
+        self.wheels = tuple(spec["wheels"])  # the suffixes of the per-wheel variables, in order
+        self.axles = tuple(wheel["axle"] for wheel in spec["wheels"].values())
+        self.sides = tuple(wheel["side"] for wheel in spec["wheels"].values())
         self.v: dict[str, object] = {}
         self._mode = "instantiated"
         for row in self.table:
@@ -98,7 +98,7 @@ class EghActive(Fmi2Slave):
         needed += [f"{g}_{axle}" for g in (*GAINS, "lever_x", "unsprung_mass") for axle in ("front", "middle", "rear")]
         needed += [f"{n}_{w}" for n in ("arm_angle", "arm_rate", "act_force_static", "chassis_vz", "hub_az",
                                         "deflection", "act_force", "stroke_z", "force_demand", "force_z",
-                                        "deflection_est") for w in WHEELS]
+                                        "deflection_est") for w in self.wheels]
         missing = [n for n in needed if n not in self.v and n not in {r["name"] for r in self.table}]
         if missing:
             raise ControllerError(f"{VARIABLES_FILE} lacks the variables {', '.join(missing)}")
@@ -260,14 +260,14 @@ class EghActive(Fmi2Slave):
         return (v["arm_length"], v["arm_eye_distance"], v["arm_mount_distance"], v["arm_mount_angle"])
 
     def _static_fz(self, g: tuple, w: int) -> float:
-        return arm_vertical_force_from_actuator(g, self.v["arm_mean_angle"], self.v[f"act_force_static_{WHEELS[w]}"])
+        return arm_vertical_force_from_actuator(g, self.v["arm_mean_angle"], self.v[f"act_force_static_{self.wheels[w]}"])
 
     def _static_deflection_estimate(self, g: tuple, w: int) -> float:
         v = self.v
-        return (self._static_fz(g, w) + v[f"unsprung_mass_{AXLES[w]}"] * v["gravity"]) / v["tire_stiffness"]
+        return (self._static_fz(g, w) + v[f"unsprung_mass_{self.axles[w]}"] * v["gravity"]) / v["tire_stiffness"]
 
     def _actuator_force(self, g: tuple, w: int, f_ctrl: float) -> float:
-        f_act = arm_actuator_force_from_vertical(g, self.v[f"arm_angle_{WHEELS[w]}"], self._static_fz(g, w) + f_ctrl)
+        f_act = arm_actuator_force_from_vertical(g, self.v[f"arm_angle_{self.wheels[w]}"], self._static_fz(g, w) + f_ctrl)
         limit = self.v["force_limit"]
         if limit > 0.0:
             f_act = limit if f_act > limit else (-limit if f_act < -limit else f_act)
@@ -288,7 +288,7 @@ class EghActive(Fmi2Slave):
         if not (v["force_limit"] >= 0.0):
             raise ControllerError(f"{self.modelName}: parameter force_limit = {v['force_limit']:g} N must be >= 0 "
                                   f"(0 = no limit)")
-        zeros = [0.0] * len(WHEELS)
+        zeros = [0.0] * len(self.wheels)
         self._state = {"started": False, "f_ctrl": list(zeros), "d_est": list(zeros),
                        "d_est_static": list(zeros), "d_meas_static": list(zeros), "demand": list(zeros)}
         self._write_outputs()
@@ -297,7 +297,7 @@ class EghActive(Fmi2Slave):
         v, s = self.v, self._state
         g = self._geometry()
         a0 = v["arm_mean_angle"]
-        for w, suffix in enumerate(WHEELS):
+        for w, suffix in enumerate(self.wheels):
             a = v[f"arm_angle_{suffix}"]
             f_act = self._actuator_force(g, w, s["f_ctrl"][w])
             v[f"act_force_{suffix}"] = f_act
@@ -313,19 +313,19 @@ class EghActive(Fmi2Slave):
         decay_f = lag_decay(h, v["force_time_constant"])
         decay_t = lag_decay(h, v["tire_damping"] / k_t)
         f_tire = []
-        for w, suffix in enumerate(WHEELS):  # with the force applied over the last step
+        for w, suffix in enumerate(self.wheels):  # with the force applied over the last step
             fz = arm_vertical_force_from_actuator(g, v[f"arm_angle_{suffix}"], self._actuator_force(g, w, s["f_ctrl"][w]))
-            f_tire.append(tire_force_estimate(v[f"unsprung_mass_{AXLES[w]}"], v[f"hub_az_{suffix}"], fz, v["gravity"]))
+            f_tire.append(tire_force_estimate(v[f"unsprung_mass_{self.axles[w]}"], v[f"hub_az_{suffix}"], fz, v["gravity"]))
         if not s["started"]:
-            for w, suffix in enumerate(WHEELS):
+            for w, suffix in enumerate(self.wheels):
                 s["d_est"][w] = f_tire[w] / k_t
                 s["d_est_static"][w] = self._static_deflection_estimate(g, w)
                 s["d_meas_static"][w] = v[f"deflection_{suffix}"]
             s["started"] = True
         levelled = v["control_law"][:1] == "L"  # as model.c: m->s[S_control_law][0] == 'L'
         length, a0 = g[0], v["arm_mean_angle"]
-        for w, suffix in enumerate(WHEELS):
-            axle = AXLES[w]
+        for w, suffix in enumerate(self.wheels):
+            axle = self.axles[w]
             a = v[f"arm_angle_{suffix}"]
             zs_rate = v[f"chassis_vz_{suffix}"]
             zu_rate = zs_rate + length * math.cos(a) * v[f"arm_rate_{suffix}"]
@@ -338,7 +338,7 @@ class EghActive(Fmi2Slave):
                 zu_minus_zr = -(s["d_est"][w] - s["d_est_static"][w])
             s["demand"][w] = egh_force(*(v[f"{gain}_{axle}"] for gain in GAINS), zs_rate, zu_rate, zu_minus_zr,
                                        zs_minus_zu, v["pitch"], v["roll"], v[f"lever_x_{axle}"],
-                                       v[f"lever_y_{SIDES[w]}"], levelled)
+                                       v[f"lever_y_{self.sides[w]}"], levelled)
             s["d_est"][w] = lag_advance(s["d_est"][w], f_tire[w] / k_t, decay_t)
             s["f_ctrl"][w] = lag_advance(s["f_ctrl"][w], s["demand"][w], decay_f)
         self._write_outputs()
