@@ -120,7 +120,7 @@ def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False)
         shutil.copy2(f, sources_dir / f.name)
     (sources_dir / "model_vars.h").write_text(codegen.model_vars_header(table))
     (sources_dir / "model_vars.c").write_text(codegen.model_vars_source(table))
-    c_files = ["fmi2_layer.c", "model_vars.c", *table.sources]
+    c_files = [*(f.name for f in common if f.suffix == ".c"), "model_vars.c", *table.sources]
     xml = codegen.model_description_xml(table, c_files)
     (work / "modelDescription.xml").write_text(xml)
     library = work / f"{table.name}{shared_library_suffix()}"
