@@ -1,25 +1,17 @@
 /* Parameter access shared by the controller FMUs that carry the EGH parameter set (susp_active,
- * susp_semiactive): the arm geometry, per-axle gains, levers and the static vertical force, the
- * sensor feedback of the law with its tire-deflection estimate, and model_update. Include after
- * model.h; it uses the generated R_* indices those two tables have in common.
+ * susp_semiactive): per-axle gains, levers and the static vertical force, the sensor feedback of
+ * the law with its tire-deflection estimate, and model_update (the arm geometry and axle_value:
+ * arm_parameters.h). Include after model.h; it uses the generated R_* indices those two tables
+ * have in common.
  */
 #ifndef EGH_PARAMETERS_H
 #define EGH_PARAMETERS_H
 
 #include <math.h>
 
+#include "arm_parameters.h"
 #include "egh_law.h"
 #include "pendulum_arm.h"
-
-static ArmGeometry geometry(const ModelInstance *m) {
-    ArmGeometry g = {m->r[R_arm_length], m->r[R_arm_eye_distance], m->r[R_arm_mount_distance],
-                     m->r[R_arm_mount_angle]};
-    return g;
-}
-
-static double axle_value(const ModelInstance *m, int w, int front, int middle, int rear) {
-    return m->r[w < 2 ? front : (w < 4 ? middle : rear)];
-}
 
 static EghGains gains(const ModelInstance *m, int w) {
     EghGains g = {axle_value(m, w, R_b_s_front, R_b_s_middle, R_b_s_rear),

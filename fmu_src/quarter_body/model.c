@@ -14,16 +14,10 @@
 #include <math.h>
 
 #include "model.h"
+#include "arm_parameters.h"
 #include "pendulum_arm.h"
 
 enum { Y_QS, Y_QU, Y_VS, Y_VU, NY };
-
-static ArmGeometry geometry(const ModelInstance *m)
-{
-    ArmGeometry g = {m->r[R_arm_length], m->r[R_arm_eye_distance], m->r[R_arm_mount_distance],
-                     m->r[R_arm_mount_angle]};
-    return g;
-}
 
 static double unsprung_mass(const ModelInstance *m) { return m->r[R_arm_mass] + m->r[R_wheel_mass]; }
 

@@ -4,18 +4,8 @@
  * is turned back into an actuator force by the motion ratio at the current angle. No state.
  */
 #include "model.h"
+#include "arm_parameters.h"
 #include "pendulum_arm.h"
-
-static ArmGeometry geometry(const ModelInstance *m) {
-    ArmGeometry g = {m->r[R_arm_length], m->r[R_arm_eye_distance], m->r[R_arm_mount_distance],
-                     m->r[R_arm_mount_angle]};
-    return g;
-}
-
-static double axle_value(const ModelInstance *m, int w, int front, int middle, int rear) {
-    int index = w < 2 ? front : (w < 4 ? middle : rear);
-    return m->r[index];
-}
 
 fmi2Status model_update(ModelInstance *m) {
     ArmGeometry g = geometry(m);
