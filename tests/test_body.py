@@ -17,6 +17,7 @@ import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SRC = ROOT / "fmu_src" / "xt28_body" / "body.c"
+COMMON = ROOT / "fmu_src" / "common"  # fixed_step.h
 
 # Parameter order of enum BodyParam (body.h); defaults are the start values of model.yaml.
 NAMES = [
@@ -75,7 +76,7 @@ def default_params(**override):
 def compile_lib(outdir):
     so = pathlib.Path(outdir) / "libbody.so"
     subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
-                    str(SRC), "-o", str(so), "-lm"], check=True)
+                    f"-I{COMMON}", str(SRC), "-o", str(so), "-lm"], check=True)
     lib = ctypes.CDLL(str(so))
     P = ctypes.POINTER(ctypes.c_double)
     lib.body_create.restype = ctypes.c_void_p

@@ -8,13 +8,15 @@
  * linear in the travel and the analytic two-mass quarter car applies:
  *     m_s q_s'' = F_z - m_s g,    m_u q_u'' = tire_fz - F_z - m_u g.
  * Static equilibrium at setup: F_z = m_s g, tire load (m_s + m_u) g, hub height
- * r0 - (m_s + m_u) g / k_t. Co-Simulation: classic RK4, `substeps` per step, inputs held.
+ * r0 - (m_s + m_u) g / k_t. Co-Simulation: classic RK4 (fixed_step.h), `substeps` per step,
+ * inputs held.
  * Accelerations are those at the end of the last step (held inputs), 0 at setup.
  */
 #include <math.h>
 
 #include "model.h"
 #include "arm_parameters.h"
+#include "fixed_step.h"
 #include "pendulum_arm.h"
 
 enum { Y_QS, Y_QU, Y_VS, Y_VU, NY };
@@ -123,31 +125,25 @@ fmi2Status model_update(ModelInstance *m)
     return write_outputs(m, m->time);
 }
 
+static int state_derivative(const void *context, const double *y, double *dy)
+{
+    return derivatives(context, y, dy) ? 0 : -1;
+}
+
 fmi2Status model_step(ModelInstance *m, double h)
 {
-    double y[NY], k1[NY], k2[NY], k3[NY], k4[NY], tmp[NY];
-    int n = m->i[I_substeps];
-    double dt = h / n;
+    double y[NY], dy[NY];
+    OdeSystem system = {NY, state_derivative, NULL, m};
     read_state(m, y);
-    for (int s = 0; s < n; s++) {
-        int ok = derivatives(m, y, k1);
-        for (int j = 0; j < NY; j++) tmp[j] = y[j] + 0.5 * dt * k1[j];
-        ok = ok && derivatives(m, tmp, k2);
-        for (int j = 0; j < NY; j++) tmp[j] = y[j] + 0.5 * dt * k2[j];
-        ok = ok && derivatives(m, tmp, k3);
-        for (int j = 0; j < NY; j++) tmp[j] = y[j] + dt * k3[j];
-        ok = ok && derivatives(m, tmp, k4);
-        if (!ok)
-            return model_error(m, "quarter_body: state left the arm's range or became NaN/Inf in the "
-                               "step from t = %g s to %g s", m->time, m->time + h);
-        for (int j = 0; j < NY; j++) y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-    }
-    if (!derivatives(m, y, k1))
+    if (fixed_step_advance(&system, FIXED_STEP_RK4, y, h, m->i[I_substeps]) != 0)
+        return model_error(m, "quarter_body: state left the arm's range or became NaN/Inf in the "
+                           "step from t = %g s to %g s", m->time, m->time + h);
+    if (!derivatives(m, y, dy))
         return model_error(m, "quarter_body: state left the arm's range or became NaN/Inf at t = %g s",
                            m->time + h);
     write_state(m, y);
-    m->r[R_az_s] = k1[Y_VS];
-    m->r[R_hub_az_fl] = k1[Y_VU];
+    m->r[R_az_s] = dy[Y_VS];
+    m->r[R_hub_az_fl] = dy[Y_VU];
     return write_outputs(m, m->time + h);
 }
 

@@ -13,6 +13,7 @@
  */
 #define _POSIX_C_SOURCE 199309L
 #include "body.h"
+#include "fixed_step.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -557,45 +558,34 @@ static int first_stage(const BodyModel *m, const double *x, const double *inputs
     return body_derivatives(m, x, inputs, k1, NULL);
 }
 
-/** One classic RK4 step of size h. */
-static int rk4_substep(const BodyModel *m, double *x, const double *inputs, double h)
+/** The body under held inputs as the integrator's system (fixed_step.h). */
+typedef struct {
+    const BodyModel *model;
+    const double *inputs;
+} HeldInputs;
+
+static int held_derivative(const void *context, const double *x, double *dx)
 {
-    double k1[BODY_NSTATE], k2[BODY_NSTATE], k3[BODY_NSTATE], k4[BODY_NSTATE];
-    double tmp[BODY_NSTATE];
-    int i, err = first_stage(m, x, inputs, k1);
-    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
-    err |= body_derivatives(m, tmp, inputs, k2, NULL);
-    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k2[i];
-    err |= body_derivatives(m, tmp, inputs, k3, NULL);
-    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + h * k3[i];
-    err |= body_derivatives(m, tmp, inputs, k4, NULL);
-    for (i = 0; i < BODY_NSTATE; i++)
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    return err ? -1 : 0;
+    const HeldInputs *held = context;
+    return body_derivatives(held->model, x, held->inputs, dx, NULL);
 }
 
-/** One explicit midpoint (RK2) step of size h: two derivative evaluations instead of four. */
-static int rk2_substep(const BodyModel *m, double *x, const double *inputs, double h)
+static int held_first_stage(const void *context, const double *x, double *dx)
 {
-    double k1[BODY_NSTATE], k2[BODY_NSTATE], tmp[BODY_NSTATE];
-    int i, err = first_stage(m, x, inputs, k1);
-    for (i = 0; i < BODY_NSTATE; i++) tmp[i] = x[i] + 0.5 * h * k1[i];
-    err |= body_derivatives(m, tmp, inputs, k2, NULL);
-    for (i = 0; i < BODY_NSTATE; i++) x[i] += h * k2[i];
-    return err ? -1 : 0;
+    const HeldInputs *held = context;
+    return first_stage(held->model, x, held->inputs, dx);
 }
 
 int body_step(BodyModel *m, double *state, const double *inputs, double h, int nsub, int order,
               double *dstate, double *accel)
 {
     double unused[BODY_NSTATE];
-    if (nsub < 1) nsub = 1;
-    for (int i = 0; i < nsub; i++) {
-        int err = order == 2 ? rk2_substep(m, state, inputs, h / nsub) : rk4_substep(m, state, inputs, h / nsub);
-        if (err != 0) {
-            m->last_valid = 0;
-            return -1;
-        }
+    HeldInputs held = {m, inputs};
+    OdeSystem system = {BODY_NSTATE, held_derivative, held_first_stage, &held};
+    FixedStepMethod method = order == 2 ? FIXED_STEP_MIDPOINT : FIXED_STEP_RK4;
+    if (fixed_step_advance(&system, method, state, h, nsub) != 0) {
+        m->last_valid = 0;
+        return -1;
     }
     m->last_valid = 0;
     if (!dstate && !accel) return 0;

@@ -1,8 +1,9 @@
 /* FMI glue of the XT28 body: moves parameters, inputs, states and outputs between the generated
  * variable table (model_vars.h) and the FMI-free mechanics of body.c.
  *
- * Co-Simulation: model_step integrates with RK4 or the midpoint rule (`integrator_order`), in
- * `substeps` steps per communication step, inputs held.  Model Exchange: model_derivatives fills der(q_*), der(u_*).
+ * Co-Simulation: model_step integrates with RK4 or the midpoint rule (`integrator_order`,
+ * fixed_step.h), in `substeps` steps per communication step, inputs held.  Model Exchange:
+ * model_derivatives fills der(q_*), der(u_*).
  * Seat and hub accelerations come from the last derivative evaluation (end of the last step,
  * or the importer's last model_derivatives call); at setup they are those of the static
  * equilibrium, so every acceleration output starts at 0.
