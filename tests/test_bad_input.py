@@ -21,6 +21,7 @@ import pytest
 from orchestrator.cli import main
 from orchestrator.fmu.archive import remove_orphans
 from orchestrator.paths import configs_dir
+from tests.fixture_paths import FIXTURE_CONFIGS
 
 RUNS = configs_dir() / "runs"
 ISO = str(RUNS / "passive_iso_f.yaml")
@@ -443,7 +444,7 @@ def test_a_malformed_ssp_is_refused(edit, says, exported_ssp, tmp_path, capsys, 
 
 # ---- faults while running -----------------------------------------------------------------------
 
-CRASH = str(configs_dir() / "tests" / "xt28_crash_probe.yaml")
+CRASH = str(FIXTURE_CONFIGS / "xt28_crash_probe.yaml")
 
 
 def test_a_segfault_while_stepping_fails_the_run_and_keeps_the_series(fmus, tmp_path, capsys, monkeypatch):

@@ -1,6 +1,7 @@
 """XT28 vehicle body (fmu_src/xt28_body): the mechanics of body.c through ctypes, and the FMU.
 
-body.c is compiled on its own (no FMI) into the test's tmp directory.  References: thesis Table 2
+body.c is compiled on its own (no FMI), with the fixture tests/fixtures/body_benchmark.c, into the
+test's tmp directory.  References: thesis Table 2
 and the XT28 ECU source (geometry, docs/data-sources.md), conservation laws (free flight), static equilibrium.
 """
 
@@ -15,9 +16,12 @@ import numpy as np
 import pytest
 import yaml
 
+from tests.fixture_paths import FIXTURES
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SRC = ROOT / "fmu_src" / "xt28_body" / "body.c"
 COMMON = ROOT / "fmu_src" / "common"  # fixed_step.h
+BENCHMARK = FIXTURES / "body_benchmark.c"
 
 # Parameter order of enum BodyParam (body.h); defaults are the start values of model.yaml.
 NAMES = [
@@ -76,7 +80,8 @@ def default_params(**override):
 def compile_lib(outdir):
     so = pathlib.Path(outdir) / "libbody.so"
     subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
-                    f"-I{COMMON}", str(SRC), "-o", str(so), "-lm"], check=True)
+                    f"-I{COMMON}", f"-I{SRC.parent}", str(SRC), str(BENCHMARK), "-o", str(so), "-lm"],
+                   check=True)
     lib = ctypes.CDLL(str(so))
     P = ctypes.POINTER(ctypes.c_double)
     lib.body_create.restype = ctypes.c_void_p

@@ -17,6 +17,7 @@ from orchestrator.errors import InputError
 from orchestrator.fmu.archive import safe_extract
 from orchestrator.paths import configs_dir
 from orchestrator.system import build_system
+from tests.fixture_paths import FIXTURE_CONFIGS
 
 RUNS = configs_dir() / "runs"
 
@@ -285,7 +286,7 @@ def test_a_signal_that_turns_nan_stops_the_run_as_diverged(fmus, master):
     that produced it, naming the signal and the time, and keep the rows before it."""
     from orchestrator.master import Simulator
 
-    config, loaded = read_run_config(configs_dir() / "tests" / "xt28_crash_probe.yaml",
+    config, loaded = read_run_config(FIXTURE_CONFIGS / "xt28_crash_probe.yaml",
                                      ["components.probe.parameters.nan_after=0.5", "record.signals=[probe.y]",
                                       "experiment.stop=1.0"])
     simulator = Simulator(build_system(config, loaded))

@@ -26,9 +26,10 @@ from orchestrator.errors import InputError
 from orchestrator.master import Simulator
 from orchestrator.paths import configs_dir
 from orchestrator.study.run import prepare
+from tests.fixture_paths import FIXTURE_CONFIGS
 
-QUARTER_ACTIVE = configs_dir() / "tests" / "quarter_car_active.yaml"
-QUARTER_PASSIVE = configs_dir() / "tests" / "quarter_car.yaml"
+QUARTER_ACTIVE = FIXTURE_CONFIGS / "quarter_car_active.yaml"
+QUARTER_PASSIVE = FIXTURE_CONFIGS / "quarter_car.yaml"
 SEMI_ISO_F = configs_dir() / "runs" / "semiactive_egh_iso_f.yaml"
 ACTIVE_ISO_F = configs_dir() / "runs" / "active_egh_iso_f.yaml"
 STEP = 2e-4  # s, quarter vehicle (see tests/test_quarter_vehicle.py for the step error)

@@ -2,8 +2,8 @@
 faults in native code, a Dask cluster, bad input, and a small XT28 optimization end to end.
 
 Fixtures: configs/optimize/tests/zdt1.yaml (pure function), passive_small.yaml (passive_track.yaml with
-8 s of track, a shorter slope test, pop 6 x 3 generations), crash_probe.yaml over
-configs/tests/xt28_crash_probe.yaml (the fmu_src/crash_probe FMU segfaults or hangs on demand).
+8 s of track, a shorter slope test, pop 6 x 3 generations), tests/fixtures/configs/optimize_crash_probe.yaml
+over xt28_crash_probe.yaml beside it (the crash_probe fixture FMU segfaults or hangs on demand).
 """
 
 from __future__ import annotations
@@ -30,11 +30,12 @@ from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
 from orchestrator.optimize.executors import LocalExecutor
 from orchestrator.optimize.spec import OptimizeConfig, read_optimize_config
 from orchestrator.paths import configs_dir, project_root
+from tests.fixture_paths import FIXTURE_CONFIGS
 
 TESTS = configs_dir() / "optimize" / "tests"
 ZDT1 = TESTS / "zdt1.yaml"
 PASSIVE = TESTS / "passive_small.yaml"
-CRASH = TESTS / "crash_probe.yaml"
+CRASH = FIXTURE_CONFIGS / "optimize_crash_probe.yaml"
 POP = 6
 
 # A tip-over limit the slope test of some designs exceeds on the way (their roll settles at

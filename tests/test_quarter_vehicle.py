@@ -1,6 +1,6 @@
-"""The coupled quarter vehicle (quarter_body + the real susp_passive, tire_point and road FMUs, through
-configs/tests/quarter_car.yaml, the run-config path and the native master) against the analytic
-two-mass quarter car.
+"""The coupled quarter vehicle (the quarter_body fixture + the real susp_passive, tire_point and road
+FMUs, through tests/fixtures/configs/quarter_car.yaml, the run-config path and the native master)
+against the analytic two-mass quarter car.
 
 Reference: the linear 2-DOF quarter car with the same m_s, m_u, k, c (susp k_front, c_front) and
 k_t, c_t (tire), read from the FMUs' parameters as the run uses them:
@@ -37,10 +37,10 @@ import pytest
 from orchestrator.config.vehicle import resolve_reference
 from orchestrator.errors import InputError
 from orchestrator.master import Simulator
-from orchestrator.paths import configs_dir
 from orchestrator.study.run import prepare
+from tests.fixture_paths import FIXTURE_CONFIGS
 
-CONFIG = configs_dir() / "tests" / "quarter_car.yaml"
+CONFIG = FIXTURE_CONFIGS / "quarter_car.yaml"
 STEP = 2e-4  # s, communication step (see the module docstring for 1 and 0.5 ms)
 STOP = 10.0  # s per frequency: the slowest mode (body, 1.2 Hz, zeta 0.3) decays as exp(-2.2 t)
 SPEED = 6.0  # m/s: lambda = v / f >= 0.4 m, i.e. >= 40 points of the road's 0.01 m grid

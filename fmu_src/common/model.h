@@ -1,4 +1,4 @@
-/* The contract between the shared FMI 2.0 layer (fmi2_layer.c) and one model's physics.
+/* The contract between the shared FMI 2.0 layer (fmi2_*.c, see fmi2_layer.h) and one model's physics.
  *
  * A model folder provides model_setup, model_update, model_step, model_cleanup (and
  * model_derivatives when it offers Model Exchange); the generated model_vars.h/.c give the variable

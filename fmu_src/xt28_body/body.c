@@ -11,7 +11,6 @@
  * with a_bias = w x (w x r) + 2 w x (dr alpha_dot) + d2r alpha_dot^2 and
  * alpha_bias = w x (-s_i alpha_dot y) (the accelerations at du/dt = 0).
  */
-#define _POSIX_C_SOURCE 199309L
 #include "body.h"
 #include "fixed_step.h"
 
@@ -19,7 +18,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #define NW BODY_NWHEEL
 #define NDOF BODY_NDOF
@@ -1041,22 +1039,4 @@ void body_static_forces(const BodyModel *model, double *tire_fz, double *act_for
 {
     memcpy(tire_fz, model->tire_fz_static, sizeof model->tire_fz_static);
     memcpy(act_force, model->act_force_static, sizeof model->act_force_static);
-}
-
-double body_benchmark_derivatives(const BodyModel *model, int n)
-{
-    double inputs[BODY_NINPUT] = {0}, dstate[BODY_NSTATE], accel[BODY_NACCEL], sink = 0.0;
-    struct timespec t0, t1;
-    for (int w = 0; w < NW; w++) {
-        inputs[w] = model->act_force_static[w];
-        inputs[3 * NW + w] = model->tire_fz_static[w];
-    }
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    for (int i = 0; i < n; i++) {
-        body_derivatives(model, model->state0, inputs, dstate, accel);
-        sink += dstate[U0 + 2];
-    }
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    if (sink == 12345.6789) return -1.0;   /* keeps the loop from being optimized away */
-    return ((double)(t1.tv_sec - t0.tv_sec) * 1e6 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-3) / n;
 }

@@ -135,7 +135,4 @@ void body_mass_matrix(const BodyModel *model, const double *state, double *mass_
 void body_actuator_length(const BodyModel *model, double alpha, double *length,
                           double *dlength_dalpha);
 
-/** Cost: microseconds per body_derivatives call measured over n calls at the initial state. */
-double body_benchmark_derivatives(const BodyModel *model, int n);
-
 #endif

@@ -1,7 +1,8 @@
 """Build every FMU of `fmu_src/` into `fmus/NAME.fmu` with the system C compiler.
 
 One FMU = the shared FMI layer (`fmu_src/common`) + the model's physics + the C variable table and
-model description generated from its `model.yaml`. The FMU ships all its C sources in `sources/`
+model description generated from its `model.yaml`. Another source folder of model folders (the
+tests' fixtures) builds the same way into an output folder of its own. The FMU ships all its C sources in `sources/`
 (listed in the model description) so another tool can rebuild it. A build is skipped when nothing
 that goes into it changed (a hash of every input, including this generator and the compiler).
 """
@@ -96,13 +97,15 @@ def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, l
         raise
 
 
-def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False) -> BuildResult:
-    """Build one model folder into `out_dir/NAME.fmu` unless it is up to date."""
+def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False,
+                work_dir: Path | None = None) -> BuildResult:
+    """Build one model folder into `out_dir/NAME.fmu` unless it is up to date; the generated
+    sources and the input hash stay in `work_dir/NAME` (default: the project's `build/`)."""
     table = load_table(folder)
     common = _common_files()
     files = common + _model_files(table)
     fmu_path = out_dir / f"{table.name}.fmu"
-    work = project_root() / "build" / table.name
+    work = (work_dir or project_root() / "build") / table.name
     stamp = work / "inputs.sha256"
     input_hash = _input_hash(table, files, compiler)
     if not force and fmu_path.is_file() and stamp.is_file() and stamp.read_text() == input_hash:
@@ -139,13 +142,16 @@ def python_model_folders(src: Path | None = None) -> list[Path]:
     return sorted(p for p in root.iterdir() if p.is_dir() and (p / "fmu.yaml").is_file()) if root.is_dir() else []
 
 
-def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path | None = None) -> list[BuildResult]:
-    """Build the named models (default: all of `fmu_src/`, C models and Python models)."""
+def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path | None = None,
+              src_dir: Path | None = None, work_dir: Path | None = None) -> list[BuildResult]:
+    """Build the named models (default: all) of `src_dir` (default `fmu_src/`, C models and Python
+    models) into `out_dir` (default `fmus/`), working in `work_dir` (default `build/`)."""
     from orchestrator.fmu.python_build import build_python_model
 
     compiler = find_compiler()
+    src = src_dir or fmu_src_dir()
     out = out_dir or fmu_out_dir()
-    python_folders = {f.name: f for f in python_model_folders()}
+    python_folders = {f.name: f for f in python_model_folders(src)}
     if names:
         python_names = [n for n in names if n in python_folders]
         names = [n for n in names if n not in python_folders]
@@ -154,13 +160,13 @@ def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path
             return python_results
     else:
         python_results = [build_python_model(f, out, force) for f in python_folders.values()]
-    folders = model_folders()
+    folders = model_folders(src)
     if names:
         known = {f.name: f for f in folders}
         for name in names:
             if name not in known:
                 candidates = [*known, *python_folders]
-                raise InputError(f"fmu_src: no model named '{name}'{did_you_mean(name, candidates)}; "
+                raise InputError(f"{src}: no model named '{name}'{did_you_mean(name, candidates)}; "
                                  f"models: {', '.join(candidates)}")
         folders = [known[n] for n in names]
-    return [build_model(folder, out, compiler, force) for folder in folders] + python_results
+    return [build_model(folder, out, compiler, force, work_dir) for folder in folders] + python_results
