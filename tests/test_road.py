@@ -31,6 +31,9 @@ TRACK_WIDTH = 2.35  # m, configs/xt28.yaml layout.track
 
 
 class IsoParams(C.Structure):
+    """Mirror of road.h's RoadIsoParams; check_layout compares it with the compiled struct."""
+
+    LAYOUT_VERSION = 1  # road.h ROAD_ISO_PARAMS_LAYOUT_VERSION
     _fields_ = [
         ("iso_class", C.c_char_p),
         ("waviness", C.c_double),
@@ -39,6 +42,21 @@ class IsoParams(C.Structure):
         ("track_width", C.c_double),
         ("seed", C.c_uint64),
     ]
+
+
+class LayoutMismatch(RuntimeError):
+    pass
+
+
+def check_layout(L: C.CDLL, mirror: type[C.Structure] = IsoParams) -> None:
+    """Refuse a mirror whose layout version or size differs from road.c's RoadIsoParams."""
+    size = C.c_size_t()
+    version = L.road_iso_params_layout(C.byref(size))
+    if version != mirror.LAYOUT_VERSION or size.value != C.sizeof(mirror):
+        raise LayoutMismatch(
+            f"{mirror.__name__} mirrors RoadIsoParams layout version {mirror.LAYOUT_VERSION} "
+            f"({C.sizeof(mirror)} bytes), but road.c was built with layout version {version} "
+            f"({size.value} bytes): update the mirror in {Path(__file__).name} to road.h")
 
 
 def load_library(so: Path) -> C.CDLL:
@@ -62,6 +80,9 @@ def load_library(so: Path) -> C.CDLL:
     for f in (L.road_height, L.road_slope):
         f.restype = C.c_double
         f.argtypes = [C.c_void_p, C.c_int, C.c_double]
+    L.road_iso_params_layout.restype = C.c_int
+    L.road_iso_params_layout.argtypes = [C.POINTER(C.c_size_t)]
+    check_layout(L)
     L.road_fill_iso8608.argtypes = [C.c_void_p, C.POINTER(IsoParams), *err]
     L.road_fill_track_csv.argtypes = [C.c_void_p, C.c_char_p, *err]
     L.road_fill_profile_csv.argtypes = [C.c_void_p, C.c_char_p, *err]
@@ -81,6 +102,25 @@ def load_library(so: Path) -> C.CDLL:
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
     return load_library(tmp_path_factory.mktemp("road") / "road.so")
+
+
+def test_the_iso_params_mirror_is_checked_against_the_c_struct(lib):
+    """The ctypes mirror passes the size/version handshake; one with a field more, or of another
+    layout version, is refused naming both versions and sizes."""
+    check_layout(lib)
+
+    class Longer(IsoParams):
+        _fields_ = [("spare", C.c_double)]
+
+    with pytest.raises(LayoutMismatch, match=r"Longer mirrors RoadIsoParams layout version 1 \(56 bytes\), "
+                                             r"but road.c was built with layout version 1 \(48 bytes\)"):
+        check_layout(lib, Longer)
+
+    class Older(IsoParams):
+        LAYOUT_VERSION = 0
+
+    with pytest.raises(LayoutMismatch, match="layout version 0 .* built with layout version 1"):
+        check_layout(lib, Older)
 
 
 class RoadError(Exception):

@@ -18,6 +18,7 @@ from orchestrator.errors import InputError
 from orchestrator.fmu import build as build_module
 from orchestrator.fmu.model_table import load_table
 from orchestrator.paths import fmu_src_dir
+from tests.fixture_paths import FIXTURE_FMU_SRC, FIXTURE_FMUS
 
 ALL_MODELS = ("road", "susp_passive", "tire_point", "xt28_body")
 
@@ -135,6 +136,15 @@ def test_build_skips_what_did_not_change_and_rebuilds_what_did(tmp_path, monkeyp
     assert [p.name for p in out.iterdir()] == ["probe.fmu"]  # no temporary file left behind
 
 
+def test_fixtures_are_built_by_the_tests_with_the_product_builder(fmus):
+    """The fixture FMUs (tests/fixtures/fmu_src) are no models of fmu_src/, so `cosim build` does
+    not build them; the test session builds them with the same builder into build/tests/fmus."""
+    product = {f.name for f in build_module.model_folders()}
+    fixtures = {f.name for f in build_module.model_folders(FIXTURE_FMU_SRC)}
+    assert fixtures == {"quarter_body", "crash_probe"} and not product & fixtures
+    assert all(fmus[name].parent == FIXTURE_FMUS for name in fixtures)
+
+
 def test_build_without_a_compiler_is_bad_input(tmp_path):
     env = {"PATH": "/usr/bin:/bin", "CC": "no-such-compiler-cc"}
     import os
@@ -233,6 +243,39 @@ def test_inputs_are_set_fast_but_nan_and_bad_references_are_refused(fmus, tmp_pa
         with pytest.raises(Exception):
             slave.setReal([10_000], [1.0])
         assert "value reference 10000 is not a Real variable of this FMU" in log.last_error()
+    finally:
+        slave.freeInstance()
+
+
+def test_a_call_in_the_wrong_state_names_the_function_and_the_state(fmus, tmp_path):
+    """The state table (fmu_src/common/fmi2_states.h) refuses a call where it is not allowed, naming
+    the function, the state the instance is in and the states it is allowed in, and leaves the
+    instance in the error state; a Model Exchange function refuses a Co-Simulation instance."""
+    import ctypes
+
+    slave, vr, log = _slave(fmus["xt28_body"], tmp_path)
+    try:
+        with pytest.raises(Exception):
+            slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+        assert log.last_error() == ("fmi2DoStep is not allowed in state 'instantiated'; it is allowed in: "
+                                    "stepping (entered by fmi2ExitInitializationMode of a Co-Simulation "
+                                    "instance)")
+        with pytest.raises(Exception):
+            slave.setupExperiment(startTime=0.0)
+        assert "fmi2SetupExperiment: called after an earlier error" in log.last_error()
+        slave.reset()
+        set_time = slave.dll.fmi2SetTime
+        set_time.argtypes, set_time.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
+        assert set_time(slave.component, 1.0) == 3  # fmi2Error
+        assert log.last_error() == "fmi2SetTime needs a Model Exchange instance; this one is Co-Simulation"
+        slave.reset()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        with pytest.raises(Exception):
+            slave.setReal([vr["chassis_mass"]], [1.0])
+        assert log.last_error().startswith("variable 'chassis_mass' cannot be set now (state 'stepping'): "
+                                           "a fixed parameter can be set in: instantiated")
     finally:
         slave.freeInstance()
 

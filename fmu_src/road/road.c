@@ -231,6 +231,12 @@ double road_iso_coherence(double n, double track_width, double waviness)
     return 2.0 * exp(nu * log(0.5 * z) + log(k) - lgamma(nu));
 }
 
+int road_iso_params_layout(size_t *size)
+{
+    *size = sizeof(RoadIsoParams);
+    return ROAD_ISO_PARAMS_LAYOUT_VERSION;
+}
+
 /* =============================================================================================
  * ISO 8608 synthesis
  *

@@ -53,6 +53,13 @@ typedef struct RoadIsoParams {
     uint64_t seed;         /* PRNG seed (splitmix64) */
 } RoadIsoParams;
 
+/* Raised with every change of RoadIsoParams's fields, their order or their types. */
+#define ROAD_ISO_PARAMS_LAYOUT_VERSION 1
+
+/* For a caller that mirrors RoadIsoParams (a ctypes Structure): *size = sizeof(RoadIsoParams);
+ * returns ROAD_ISO_PARAMS_LAYOUT_VERSION. A mirror checks both before it passes one. */
+int road_iso_params_layout(size_t *size);
+
 /* Geometric-mean G_d(n0) of an ISO 8608 class, m^3: 4^(k+1) * 1e-6 for k = 1 (A) .. 8 (H);
  * returns -1 for anything but the single letters A .. H. */
 double road_iso_class_gd_n0(const char *iso_class);
