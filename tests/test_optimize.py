@@ -2,8 +2,8 @@
 faults in native code, a Dask cluster, bad input, and a small XT28 optimization end to end.
 
 Fixtures: configs/optimize/tests/zdt1.yaml (pure function), passive_small.yaml (passive_track.yaml with
-8 s of track, a shorter slope test, pop 6 x 3 generations), crash_probe.yaml over
-configs/tests/xt28_crash_probe.yaml (the fmu_src/crash_probe FMU segfaults or hangs on demand).
+8 s of track, a shorter slope test, pop 6 x 3 generations), tests/fixtures/configs/optimize_crash_probe.yaml
+over xt28_crash_probe.yaml beside it (the crash_probe fixture FMU segfaults or hangs on demand).
 """
 
 from __future__ import annotations
@@ -34,11 +34,12 @@ from orchestrator.optimize.executors import LocalExecutor
 from orchestrator.optimize.spec import OptimizeConfig, read_optimize_config
 from orchestrator.paths import configs_dir, project_root
 from orchestrator.system import build_system
+from tests.fixture_paths import FIXTURE_CONFIGS
 
 TESTS = configs_dir() / "optimize" / "tests"
 ZDT1 = TESTS / "zdt1.yaml"
 PASSIVE = TESTS / "passive_small.yaml"
-CRASH = TESTS / "crash_probe.yaml"
+CRASH = FIXTURE_CONFIGS / "optimize_crash_probe.yaml"
 POP = 6
 
 # A tip-over limit the slope test of some designs exceeds on the way (their roll settles at
@@ -595,7 +596,7 @@ def test_a_machine_that_is_not_the_xt28_optimizes_from_a_config_alone(tmp_path, 
     evaluation succeeds with a physical answer: the vertical weighted acceleration of the sprung mass
     on class C at 3 m/s is a few tenths of a m/s2, the dynamic tire load a few percent of the static."""
     out = tmp_path / "quarter"
-    assert main(["optimize", str(Path(__file__).parent / "configs" / "quarter_car_optimize.yaml"),
+    assert main(["optimize", str(FIXTURE_CONFIGS / "quarter_car_optimize.yaml"),
                  "--out", str(out), "--workers", "1"]) == 0
     with sqlite3.connect(out / "evaluations.sqlite") as connection:
         records = [{"status": s, "objectives": json.loads(f) if f else None}

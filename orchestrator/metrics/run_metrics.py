@@ -35,6 +35,13 @@ def _matching(columns: list[str], pattern: str, key: str) -> list[str]:
     return names
 
 
+def preload() -> None:
+    """Import what `evaluate` needs (pandas, scipy.signal: seconds on a loaded machine) now, so that a
+    worker pays it while starting, not inside its first, timed evaluation."""
+    import pandas  # noqa: F401
+    import scipy.signal  # noqa: F401
+
+
 def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[str], where: str) -> None:
     """InputError before a run whose metrics could not be computed: `duration` (s) too short, or a
     metric's signal not among the `recorded` ones; `where` names the file and key of the run's length."""

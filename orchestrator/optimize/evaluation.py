@@ -22,6 +22,8 @@ from orchestrator.config.schema import read_run_config
 from orchestrator.errors import CosimError, InputError, did_you_mean
 from orchestrator.master import Simulator
 from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run
+from orchestrator.metrics.run_metrics import evaluate as evaluate_metrics
+from orchestrator.metrics.run_metrics import preload as preload_metrics
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
 from orchestrator.system import System, build_system
 from orchestrator.system.bindings import bound_source
@@ -166,6 +168,7 @@ class CosimEvaluator:
         system = build_base_system(config)
         check_design_targets(config, system)
         self.metrics_config = system.config.metrics
+        preload_metrics()
         self.simulator = Simulator(system)
         self.slope_simulator = None
         self.slope: SlopeSetup | None = None
@@ -192,9 +195,7 @@ class CosimEvaluator:
         result = self.simulator.run(parameters=parameters)
         if not result.ok:
             raise CosimError(result.reason)
-        from orchestrator.metrics.run_metrics import evaluate as run_metrics  # workers only (scipy.signal: 2 s)
-
-        values = run_metrics(result.frame(), self.metrics_config)
+        values = evaluate_metrics(result.frame(), self.metrics_config)
         if self.slope_simulator is not None:
             values.update(self.slope_response(parameters))
         return values
