@@ -18,7 +18,9 @@ from orchestrator.cli import main
 from orchestrator.config.schema import parse_run_config, read_run_config
 from orchestrator.errors import InputError
 from orchestrator.master import Simulator
-from orchestrator.study.ssp import SSC_NS, SSD_NS, SSV_NS, export_ssp, read_ssp
+from orchestrator.ssp import SSC_NS, SSD_NS, SSV_NS, export_ssp, read_ssp
+from orchestrator.ssp.read import read_package
+from orchestrator.ssp.write import ssd_xml, ssv_xml
 from orchestrator.system import build_system
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,6 +104,38 @@ def test_export_is_atomic_and_reproducible(exported: Path, tmp_path: Path) -> No
     with pytest.raises(InputError):
         export_ssp(PASSIVE, tmp_path / "bad.ssp", ["components.susp.parameters.k_fornt=1"])
     assert [p.name for p in tmp_path.iterdir()] == ["again.ssp"]
+
+
+def test_the_object_model_reads_and_writes_the_same_bytes(exported: Path) -> None:
+    """Reader and writer are inverse on an exported package: SSD -> objects -> SSD is exact."""
+    package = read_package(exported.resolve())
+    ssd = package.ssd
+    assert [c.name for c in ssd.system.elements] == ["body", "susp", "road", "tire"]
+    assert len(ssd.system.connections) == 132 and ssd.default_experiment.stop == 60.0
+    (binding,) = ssd.system.parameter_bindings
+    assert binding.source == "resources/parameters.ssv"
+    assert [a.type for a in ssd.all_annotations()] == ["org.forestry-cosim.experiment"]
+    with zipfile.ZipFile(exported) as zf:
+        assert ssd_xml(ssd) == zf.read("SystemStructure.ssd")
+        assert ssv_xml(binding.parameter_set) == zf.read("resources/parameters.ssv")
+
+
+def test_a_system_without_connections_is_valid_ssp(fmus, tmp_path: Path) -> None:  # noqa: ANN001
+    """No empty ssd:Connections (the schema wants at least one ssd:Connection inside)."""
+    config = tmp_path / "lone.yaml"
+    config.write_text(f"""description: one road, nothing connected
+components:
+  road: {{fmu: {fmus["road"]}, parameters: {{mode: flat}}}}
+connections: []
+experiment: {{start: 0.0, stop: 0.1, step: 0.001}}
+record: {{signals: ["road.*"]}}
+metrics: {{enabled: false}}
+""")
+    package = export_ssp(config, tmp_path / "lone.ssp")
+    ssd = read_ssd(str(package), validate=True)
+    assert ssd.system.connections == []
+    config_from_ssp, _ = read_ssp(package)
+    assert list(config_from_ssp.components) == ["road"] and config_from_ssp.connections == []
 
 
 def test_round_trip(exported: Path) -> None:

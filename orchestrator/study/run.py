@@ -48,7 +48,7 @@ def prepare(config_path: str | Path, overrides: list[str] | None = None) -> Prep
     """Read, validate and build the system of a run config or SSP file (no FMU is instantiated)."""
     path = Path(config_path)
     if path.suffix.lower() == ".ssp":
-        from orchestrator.study.ssp import read_ssp
+        from orchestrator.ssp import read_ssp
 
         config, loaded = read_ssp(path, overrides)
     else:

@@ -1,0 +1,71 @@
+"""SSP 1.0 System Structure Packages: export a run configuration as one, and run one made elsewhere.
+
+    export_ssp("configs/runs/passive_iso_f.yaml", "passive.ssp")    # cosim export-ssp CONFIG OUT.ssp
+    config, loaded = read_ssp("passive.ssp", ["experiment.stop=1"])  # cosim run passive.ssp
+
+    model.py    the SSD as objects (system, components, connectors, connections, parameter
+                bindings and values, units, default experiment, annotations)
+    read.py     SSP archive -> objects, refusing what the model cannot hold
+    write.py    objects -> SSD and SSV XML -> SSP archive
+    convert.py  objects <-> run configuration
+
+See docs/ssp.md for what is read, written and refused.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from orchestrator.config.loader import LoadedConfig, apply_override
+from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
+from orchestrator.errors import InputError
+from orchestrator.ssp.convert import description_of, run_config_data
+from orchestrator.ssp.model import SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS
+from orchestrator.ssp.read import read_package
+from orchestrator.ssp.write import check_target, write_package
+from orchestrator.system import build_system
+
+__all__ = ["SSC_NS", "SSD_NS", "SSV_NS", "export_ssp", "read_ssp"]
+
+
+def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[str] | None = None,
+               force: bool = False) -> Path:
+    """Write the run configuration `config_path` (with `--set` overrides) as an SSP 1.0 package."""
+    config, loaded = read_run_config(str(config_path), overrides)
+    system = build_system(config, loaded)  # every FMU, parameter, connection and signal checked
+    out = Path(out_path)
+    check_target(out, force)
+    ssd, resources = description_of(config, system, Path(config_path).stem)
+    return write_package(out, ssd, resources)
+
+
+def _origins(data: dict[str, Any], origin: str) -> dict[tuple[str, ...], str]:
+    origins: dict[tuple[str, ...], str] = {}
+
+    def walk(value: Any, key_path: tuple[str, ...]) -> None:
+        origins[key_path] = origin
+        if isinstance(value, dict):
+            for key, child in value.items():
+                walk(child, key_path + (str(key),))
+
+    walk(data, ())
+    return origins
+
+
+def read_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
+    """Read an SSP as a run configuration; `overrides` are `--set KEY=VALUE` as for a YAML file."""
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise InputError(f"{path}: SSP file not found")
+    try:
+        data = run_config_data(read_package(path))
+    except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check foresaw
+        raise InputError(f"{path}: malformed System Structure Package ({type(e).__name__}: {e})") from None
+    loaded = LoadedConfig(data, path, _origins(data, str(path)))
+    for override in overrides or []:
+        apply_override(loaded, override)
+    if loaded.data["experiment"].get("stop") is None:
+        raise InputError(f"{path}: {SSD_MEMBER}: DefaultExperiment has no stopTime; "
+                         "give one with --set experiment.stop=T")
+    return parse_run_config(loaded), loaded

@@ -1,0 +1,256 @@
+"""Between the SSD objects and cosim's run configuration.
+
+Exporting, a built system becomes one ssd:System: a Component per FMU, its connectors, the
+connections (wheel `*` expanded), one parameter binding to resources/parameters.ssv, and a default
+experiment whose annotation of type "org.forestry-cosim.experiment" carries, as JSON, what SSP 1.0
+has no place for (step, master, extrapolation, initialization, cross_check, limits, record,
+metrics, the description and the run's `seed`).
+
+Importing, an SSD becomes the plain data a YAML run config gives, so `--set` and every later check
+work on it as on a YAML file.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path, PurePosixPath
+from typing import Any
+from xml.etree import ElementTree as ET
+
+from orchestrator.config.schema import RunConfig, expand_wheels
+from orchestrator.errors import InputError
+from orchestrator.ssp.model import (
+    Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
+    System, SystemStructureDescription, Unit,
+)
+from orchestrator.ssp.read import Package
+from orchestrator.system import System as BuiltSystem
+
+COSIM_NS = "https://github.com/forestry-cosim/ssp-annotation/1"
+ANNOTATION_TYPE = "org.forestry-cosim.experiment"
+SSV_MEMBER = "resources/parameters.ssv"
+DEFAULT_STEP = 1e-3  # s, when the SSD says nothing about the communication step
+
+ET.register_namespace("cosim", COSIM_NS)
+
+_BASE_UNITS = {  # symbol -> SI base exponents
+    "kg": {"kg": 1}, "g": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "A": {"A": 1},
+    "K": {"K": 1}, "mol": {"mol": 1}, "cd": {"cd": 1},
+    "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
+    "Pa": {"kg": 1, "m": -1, "s": -2}, "Hz": {"s": -1},
+}
+_FACTOR = {"g": 1e-3}
+
+
+# ---- run configuration -> SSD -------------------------------------------------------------------
+
+def _unit(unit: str) -> Unit | None:
+    """'N.s/m' -> kg^1 s^-1; '1' -> no exponents; None for a symbol we do not know."""
+    exponents: dict[str, int] = {}
+    factor = 1.0
+    numerator, _, denominator = ("", "", "") if unit == "1" else unit.partition("/")
+    for sign, part in ((1, numerator), (-1, denominator)):
+        if not part:
+            continue
+        for token in part.split("."):
+            match = re.fullmatch(r"([A-Za-z]+)(-?\d+)?", token)
+            if token == "1" and sign == 1:
+                continue
+            if not match or match.group(1) not in _BASE_UNITS:
+                return None
+            power = sign * int(match.group(2) or 1)
+            for base, e in _BASE_UNITS[match.group(1)].items():
+                exponents[base] = exponents.get(base, 0) + e * power
+            factor *= _FACTOR.get(match.group(1), 1.0) ** power
+    return Unit(unit, {k: v for k, v in exponents.items() if v}, factor)
+
+
+def _fmu_kind(variable) -> str:  # noqa: ANN001 (fmpy ScalarVariable)
+    return "Integer" if variable.type == "Enumeration" else variable.type
+
+
+def _connectors(component, connected_inputs: set[str], units: dict[str, Unit]) -> list[Connector]:  # noqa: ANN001
+    """Every output (Real/Integer/Boolean), every parameter and the connected inputs only: fmpy's SSP
+    simulator sets every declared input each step, and would wire an unconnected one to the source
+    of the input declared before it."""
+    connectors = []
+    for variable in component.fmu.description.modelVariables:
+        causality = variable.causality
+        if causality == "input" and f"{component.name}.{variable.name}" not in connected_inputs:
+            continue
+        if causality not in ("input", "output", "parameter"):
+            continue
+        kind = _fmu_kind(variable)
+        if causality == "output" and kind == "String":
+            continue  # no SSP tool we know reads String outputs (fmpy cannot)
+        unit = variable.unit if kind == "Real" else None
+        if unit:
+            defined = _unit(unit)
+            if defined is None:
+                unit = None  # a symbol we cannot define in ssd:Units: leave the FMU's unit implied
+            else:
+                units[unit] = defined
+        connectors.append(Connector(variable.name, causality, kind, unit))
+    return connectors
+
+
+def _parameters(system: BuiltSystem, files: dict[str, Path]) -> ParameterSet:
+    """Every configured parameter as COMPONENT.VARIABLE; a String naming a file becomes the package
+    member "resources/files/COMPONENT.VARIABLE/NAME" that `files` maps to the file."""
+    parameters = []
+    for component in system.components:
+        for name, value in component.parameters.items():
+            kind = _fmu_kind(component.variable(name))
+            if kind == "String" and value and Path(value).is_absolute() and Path(value).is_file():
+                member = f"resources/files/{component.name}.{name}/{Path(value).name}"
+                files[member] = Path(value)
+                value = member
+            parameters.append(Parameter(f"{component.name}.{name}", kind, value))
+    return ParameterSet("parameters", parameters)
+
+
+def _experiment_annotation(config: RunConfig, system: BuiltSystem) -> Annotation:
+    experiment = config.experiment
+    seeded = [c.name for c in system.components
+              if config.seed is not None and "seed" in c.parameters
+              and "seed" not in config.components[c.name].parameters]
+    payload = {
+        "format": 1,
+        "description": config.description,
+        "seed": config.seed,
+        "seeded_components": seeded,
+        "experiment": {
+            "step": experiment.step, "master": experiment.master, "extrapolation": experiment.extrapolation,
+            "init_iterations": experiment.init_iterations, "init_tolerance": experiment.init_tolerance,
+            "cross_check": experiment.cross_check,
+            "limits": {k: [float(lo), float(hi)] for k, (lo, hi) in experiment.limits.items()},
+        },
+        "record": {"signals": list(config.record.signals), "decimation": config.record.decimation},
+        "metrics": config.metrics.model_dump(mode="json"),
+    }
+    content = ET.Element(f"{{{COSIM_NS}}}Experiment")
+    content.text = json.dumps(payload, indent=1)
+    return Annotation(ANNOTATION_TYPE, content)
+
+
+def description_of(config: RunConfig, system: BuiltSystem, name: str
+                   ) -> tuple[SystemStructureDescription, list[tuple[str, Path]]]:
+    """The SSD of a built system, and the files the package carries besides it: (member, file) for
+    each FMU, then for each file a String parameter names."""
+    connected_inputs = {link.target_name for link in system.links}
+    units: dict[str, Unit] = {}
+    files: dict[str, Path] = {}
+    components = [Component(c.name, f"resources/{c.name}.fmu", _connectors(c, connected_inputs, units))
+                  for c in system.components]
+    connections = []
+    for connection in config.connections:
+        for source, target in expand_wheels(connection):
+            start_element, _, start_connector = source.partition(".")
+            end_element, _, end_connector = target.partition(".")
+            connections.append(Connection(start_element, start_connector, end_element, end_connector))
+    binding = ParameterBinding(_parameters(system, files), source=SSV_MEMBER)
+    ssd = SystemStructureDescription(
+        name, System("system", config.description, components, connections, [binding]),
+        generation_tool="forestry-cosim", units=[units[unit] for unit in sorted(units)],
+        default_experiment=DefaultExperiment(config.experiment.start, config.experiment.stop,
+                                             [_experiment_annotation(config, system)]))
+    resources = [(component.source, c.fmu.path) for component, c in zip(components, system.components)]
+    return ssd, resources + sorted(files.items())
+
+
+# ---- SSD -> run configuration -------------------------------------------------------------------
+
+def _value(package: Package, parameter: Parameter) -> Any:
+    """A parameter's value; a String that is the path of a file in the package becomes the path of
+    that file extracted."""
+    raw = parameter.value
+    if parameter.type == "String":
+        inside = PurePosixPath(raw.replace("\\", "/"))
+        if raw and not inside.is_absolute() and ".." not in inside.parts and (package.directory / inside).is_file():
+            return str((package.directory / inside).resolve())
+    return raw
+
+
+def _component_parameters(package: Package) -> dict[str, dict[str, Any]]:
+    """Component name -> variable -> value: the components' own bindings in order (a later one
+    overrides an earlier), then the system's, which take precedence."""
+    values: dict[str, dict[str, Any]] = {}
+    for component in package.ssd.system.elements:
+        values[component.name] = {}
+        for binding in component.parameter_bindings:
+            for parameter in binding.parameter_set.parameters:
+                values[component.name][binding.prefix + parameter.name] = _value(package, parameter)
+    for binding in package.ssd.system.parameter_bindings:
+        for parameter in binding.parameter_set.parameters:
+            element, _, variable = (binding.prefix + parameter.name).partition(".")
+            values[element][variable] = _value(package, parameter)
+    return values
+
+
+def _our_annotation(package: Package) -> dict | None:
+    """The JSON of cosim's experiment annotation, checked for shape; None if the SSD has none."""
+    where = f"{package.path}: annotation {ANNOTATION_TYPE}"
+    for annotation in package.ssd.all_annotations():
+        if annotation.type != ANNOTATION_TYPE:
+            continue
+        payload = annotation.content
+        if payload is not None and payload.tag != f"{{{COSIM_NS}}}Experiment":
+            payload = None
+        try:
+            data = json.loads(payload.text if payload is not None else "")
+        except (TypeError, ValueError) as e:
+            raise InputError(f"{where}: not valid JSON: {e}") from None
+        if not isinstance(data, dict):
+            raise InputError(f"{where}: expected a JSON object")
+        for key in ("experiment", "record", "metrics"):
+            if not isinstance(data.get(key, {}), dict):
+                raise InputError(f"{where}: '{key}' is {data[key]!r}; expected an object")
+        seeded = data.get("seeded_components", [])
+        if not isinstance(seeded, list) or not all(isinstance(name, str) for name in seeded):
+            raise InputError(f"{where}: 'seeded_components' is {seeded!r}; expected a list of component names")
+        return data
+    return None
+
+
+def _apply_our_annotation(ours: dict, data: dict[str, Any], package: Package) -> None:
+    """Overlay cosim's annotation on the run config an SSD alone gives."""
+    data["metrics"] = ours.get("metrics", data["metrics"])
+    unknown = set(ours.get("experiment", {})) - set(data["experiment"])
+    if unknown:
+        raise InputError(f"{package.path}: annotation {ANNOTATION_TYPE}: unknown experiment key(s) {sorted(unknown)}")
+    data["experiment"].update(ours.get("experiment", {}))
+    data["record"].update(ours.get("record", {}))
+    data["description"] = ours.get("description", data["description"])
+    seed = data["seed"] = ours.get("seed")
+    # parameters that only carried the run's seed go back to being given by `seed`, so that
+    # `--set seed=N` works on the package as on the YAML file
+    for name in ours.get("seeded_components", []):
+        values = data["components"].get(name, {}).get("parameters", {})
+        if seed is not None and values.get("seed") == seed:
+            del values["seed"]
+
+
+def run_config_data(package: Package) -> dict[str, Any]:
+    """The run configuration (plain data, as a YAML file would give it) an SSP describes. Without
+    cosim's annotation: every connected output recorded, Gauss–Seidel, the step of the SSD's
+    fixed-step master or 1e-3 s, no metrics (a package made elsewhere says nothing of seat signals)."""
+    ssd = package.ssd
+    parameters = _component_parameters(package)
+    connections = [{"from": f"{c.start_element}.{c.start_connector}", "to": f"{c.end_element}.{c.end_connector}"}
+                   for c in ssd.system.connections]
+    default = ssd.default_experiment or DefaultExperiment()
+    data: dict[str, Any] = {
+        "description": ssd.system.description, "seed": None, "metrics": {"enabled": False},
+        "components": {c.name: {"fmu": str(package.file(c.source).resolve()), "parameters": parameters[c.name]}
+                       for c in ssd.system.elements},
+        "connections": connections,
+        "experiment": {"start": default.start, "stop": default.stop, "step": ssd.master_step_size or DEFAULT_STEP,
+                       "master": "gauss-seidel", "extrapolation": 0, "init_iterations": 100,
+                       "init_tolerance": 1e-10, "cross_check": False, "limits": {}},
+        "record": {"signals": list(dict.fromkeys(c["from"] for c in connections)) or ["*.*"], "decimation": 1},
+    }
+    ours = _our_annotation(package)
+    if ours is not None:
+        _apply_our_annotation(ours, data, package)
+    return data
