@@ -1,6 +1,6 @@
 """Co-simulation and multi-objective optimization of forestry-machine suspensions.
 
-Layers (each imports only those before it): config -> fmu -> system -> master -> metrics ->
+Layers (each imports only those before it): config -> fmu -> system -> ssp -> master -> metrics ->
 optimize -> study -> cli. `errors`, `paths`, `folders` and `provenance` are shared leaves.
 """
 
