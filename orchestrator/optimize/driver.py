@@ -28,6 +28,7 @@ from orchestrator.config.loader import dump_yaml, read_yaml_mapping
 from orchestrator.errors import InputError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
 from orchestrator.optimize.archive import Archive
+from orchestrator.optimize.bundle import BaseRun, pack
 from orchestrator.optimize.evaluation import build_base_system, check_design_targets
 from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
 from orchestrator.optimize.front import automatic_reference, feasible_front, hypervolume
@@ -211,9 +212,10 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     check_executor_args(workers, scheduler)
     config, loaded = read_optimize_config(config_path, overrides)
     check_function_allowed(config, loaded.origin(("function",)), allow_code)
-    base_data = None
+    base_data, base = None, None
     if config.base:
-        system = build_base_system(config)
+        base = BaseRun.load(config)
+        system = build_base_system(base)
         try:
             check_design_targets(config, system)
         except InputError as e:
@@ -234,7 +236,9 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     lock = FolderLock(out, "--resume") if resume else None  # after the checks: a refusal writes nothing
     # Start the workers (or reach the scheduler) before writing anything: a refusal there (no
     # scheduler, a worker that cannot load the problem) must not leave a half-made folder behind.
-    executor = DaskExecutor(config, scheduler) if scheduler else LocalExecutor(config, workers or 2)
+    bundle = pack(config, base)
+    executor = DaskExecutor(config, scheduler, bundle=bundle) if scheduler else \
+        LocalExecutor(config, workers or 2, bundle=bundle)
     if state is None:
         try:
             out.mkdir(parents=True, exist_ok=True)

@@ -18,12 +18,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from orchestrator.config.schema import read_run_config
 from orchestrator.errors import CosimError, InputError, did_you_mean
 from orchestrator.master import Simulator
 from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run
 from orchestrator.metrics.run_metrics import evaluate as evaluate_metrics
 from orchestrator.metrics.run_metrics import preload as preload_metrics
+from orchestrator.optimize.bundle import BaseRun, Bundle, unpack
 from orchestrator.optimize.spec import SLOPE_METRICS, OptimizeConfig
 from orchestrator.system import System, build_system
 from orchestrator.system.bindings import bound_source
@@ -47,8 +47,8 @@ def design_parameters(config: OptimizeConfig, x: np.ndarray) -> dict[tuple[str, 
 BASE_RECORD = "record.signals=[]"
 
 
-def build_base_system(config: OptimizeConfig) -> System:
-    run_config, loaded = read_run_config(config.base, [*config.base_overrides, BASE_RECORD])
+def build_base_system(base: BaseRun) -> System:
+    run_config, loaded = base.run_config([BASE_RECORD])
     return build_system(run_config, loaded)
 
 
@@ -89,7 +89,6 @@ def slope_setup(config: OptimizeConfig, system: System) -> SlopeSetup:
     height = track * math.tan(math.radians(slope.angle_deg))
     loads = {side: [roles.wheel_load.replace("*", w) for w in topology.on_side(side)] for side in ("left", "right")}
     overrides = [
-        *config.base_overrides,
         *(_parameter_override(target, value) for target, value in roles.standing.items()),
         _parameter_override(roles.tilt_height, height),
         _parameter_override(roles.tilt_time, slope.ramp),
@@ -163,9 +162,10 @@ def check_variable_fits(where: str, variable, target: str, system: System) -> No
 class CosimEvaluator:
     """Simulates designs on the XT28 (or any) run config; one per worker process."""
 
-    def __init__(self, config: OptimizeConfig) -> None:
+    def __init__(self, config: OptimizeConfig, base: BaseRun | None = None) -> None:
         self.config = config
-        system = build_base_system(config)
+        base = base or BaseRun.load(config)
+        system = build_base_system(base)
         check_design_targets(config, system)
         self.metrics_config = system.config.metrics
         preload_metrics()
@@ -174,7 +174,7 @@ class CosimEvaluator:
         self.slope: SlopeSetup | None = None
         if config.uses_slope:
             self.slope = slope_setup(config, system)
-            run_config, loaded = read_run_config(config.base, self.slope.overrides)
+            run_config, loaded = base.run_config(self.slope.overrides)
             self.slope_simulator = Simulator(build_system(run_config, loaded))
         self.slope_settings = {tuple(target.split(".")): value for target, value in config.slope.parameters.items()}
 
@@ -227,8 +227,14 @@ class FunctionEvaluator:
         pass
 
 
-def make_evaluator(config: OptimizeConfig) -> CosimEvaluator | FunctionEvaluator:
-    return CosimEvaluator(config) if config.base else FunctionEvaluator(config)
+def make_evaluator(config: OptimizeConfig, base: BaseRun | None = None) -> CosimEvaluator | FunctionEvaluator:
+    """The evaluator of `config`; `base`: its base run as data (read from `config.base` if None)."""
+    return CosimEvaluator(config, base) if config.base else FunctionEvaluator(config)
+
+
+def evaluator_of(bundle: Bundle) -> CosimEvaluator | FunctionEvaluator:
+    """The evaluator of a shipped problem, its files taken from the worker's cache."""
+    return make_evaluator(*unpack(bundle))
 
 
 def evaluate_design(evaluator, x: np.ndarray) -> dict[str, Any]:  # noqa: ANN001

@@ -7,7 +7,6 @@ that exceeds the timeout.
 
 from __future__ import annotations
 
-import hashlib
 import multiprocessing as mp
 import os
 import re
@@ -22,7 +21,8 @@ from typing import Any, Callable, TextIO
 import numpy as np
 
 from orchestrator.errors import InputError
-from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
+from orchestrator.optimize.bundle import Bundle, pack
+from orchestrator.optimize.evaluation import evaluate_design, evaluator_of
 from orchestrator.optimize.spec import OptimizeConfig
 
 OnResult = Callable[[int, dict[str, Any]], None]
@@ -45,12 +45,11 @@ def _describe_exit(code: int | None) -> str:
 
 # ---- local worker processes --------------------------------------------------------------------
 
-def _worker_main(config_json: str, connection: Connection) -> None:
+def _worker_main(bundle: Bundle, connection: Connection) -> None:
     # Ctrl-C reaches the whole process group: the parent stops the workers and says so once
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    config = OptimizeConfig.model_validate_json(config_json)
     try:
-        evaluator = make_evaluator(config)
+        evaluator = evaluator_of(bundle)
     except Exception as e:  # reported to the parent, which stops with this message
         connection.send(("init_error", f"{type(e).__name__}: {e}"))
         return
@@ -69,9 +68,9 @@ def _worker_main(config_json: str, connection: Connection) -> None:
 
 
 class _Worker:
-    def __init__(self, context, config_json: str, number: int) -> None:  # noqa: ANN001
+    def __init__(self, context, bundle: Bundle, number: int) -> None:  # noqa: ANN001
         self.connection, child = context.Pipe()
-        self.process = context.Process(target=_worker_main, args=(config_json, child), daemon=True,
+        self.process = context.Process(target=_worker_main, args=(bundle, child), daemon=True,
                                        name=f"cosim-worker-{number}")
         # started with SIGINT ignored, which the new interpreter inherits: a Ctrl-C while it imports
         # (before _worker_main runs) must not print its traceback; the parent handles Ctrl-C
@@ -120,9 +119,9 @@ class _Worker:
 class LocalExecutor:
     """N worker processes, each with its own simulators; a dead or stuck worker is replaced."""
 
-    def __init__(self, config: OptimizeConfig, workers: int) -> None:
+    def __init__(self, config: OptimizeConfig, workers: int, bundle: Bundle | None = None) -> None:
         self.config = config
-        self.config_json = config.model_dump_json()
+        self.bundle = bundle or pack(config)
         self.context = mp.get_context("spawn")
         self.timeout = config.evaluation.timeout
         self.started_workers = 0
@@ -142,7 +141,7 @@ class LocalExecutor:
 
     def _start(self) -> _Worker:
         self.started_workers += 1
-        return _Worker(self.context, self.config_json, self.started_workers)
+        return _Worker(self.context, self.bundle, self.started_workers)
 
     def _replace(self, worker: _Worker, kill: bool) -> _Worker:
         worker.stop(kill=kill)
@@ -210,14 +209,14 @@ class LocalExecutor:
 _dask_evaluators: dict[str, Any] = {}
 
 
-def _dask_evaluate(config_json: str, x: list[float]) -> dict[str, Any]:
-    """Runs on a Dask worker: one evaluator per worker process and problem, reused across tasks."""
+def _dask_evaluate(bundle: Bundle, x: list[float]) -> dict[str, Any]:
+    """Runs on a Dask worker: one evaluator per worker process and problem, reused across tasks; the
+    problem's files come with the bundle (a worker need not see the driver's folders)."""
     from distributed import get_worker
 
-    key = hashlib.sha256(config_json.encode()).hexdigest()
-    if key not in _dask_evaluators:
-        _dask_evaluators[key] = make_evaluator(OptimizeConfig.model_validate_json(config_json))
-    record = evaluate_design(_dask_evaluators[key], np.asarray(x))
+    if bundle.key not in _dask_evaluators:
+        _dask_evaluators[bundle.key] = evaluator_of(bundle)
+    record = evaluate_design(_dask_evaluators[bundle.key], np.asarray(x))
     try:
         record["worker"] = get_worker().address
     except ValueError:
@@ -257,11 +256,12 @@ class DaskExecutor:
     A task past the timeout is recorded as failed and cancelled; native code already running on
     the worker finishes its run first (Dask cannot interrupt it)."""
 
-    def __init__(self, config: OptimizeConfig, address: str, connect_timeout: float = 10.0) -> None:
+    def __init__(self, config: OptimizeConfig, address: str, connect_timeout: float = 10.0,
+                 bundle: Bundle | None = None) -> None:
         from distributed import Client
 
         self.config = config
-        self.config_json = config.model_dump_json()
+        self.bundle = bundle or pack(config)
         try:
             self.client = Client(address, timeout=f"{connect_timeout}s")
         except (OSError, TimeoutError) as e:
@@ -269,6 +269,7 @@ class DaskExecutor:
                              f"({type(e).__name__}); start one with 'dask scheduler' and workers with "
                              f"'dask worker {address}'") from None
         self.replaced = 0
+        self.shipped = None  # the bundle on the workers: sent once with the first designs
 
     @property
     def n_workers(self) -> int:
@@ -280,8 +281,10 @@ class DaskExecutor:
 
         timeout = self.config.evaluation.timeout
         futures = {}
+        if self.shipped is None:
+            self.shipped = self.client.scatter(self.bundle, broadcast=True, hash=False)
         for index, x in enumerate(designs):
-            future = self.client.submit(_dask_evaluate, self.config_json, [float(v) for v in x], pure=False,
+            future = self.client.submit(_dask_evaluate, self.shipped, [float(v) for v in x], pure=False,
                                         retries=0)
             futures[future] = (index, x, time.perf_counter() + timeout * (1 + index // self.n_workers))
         pending = set(futures)
