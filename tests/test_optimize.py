@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import sqlite3
@@ -450,6 +451,63 @@ def test_dask_cluster_gives_the_local_results(reference, tmp_path):
     assert (out / "pareto.csv").read_text() == (reference / "pareto.csv").read_text()
     run = json.loads((out / "run.json").read_text())
     assert run["scheduler"].startswith("tcp://127.0.0.1:") and run["workers"] == 2
+
+
+def _unshared_mount_prefix() -> list[str] | None:
+    """`unshare` options that give a child its own mount namespace here (as root, or as a user in a
+    user namespace), or None where the kernel or the sandbox allows neither."""
+    for options in (["-m"], ["-r", "-m"]):
+        probe = subprocess.run(["unshare", *options, "sh", "-c", "mount -t tmpfs tmpfs /mnt"], capture_output=True)
+        if probe.returncode == 0:
+            return ["unshare", *options]
+    return None
+
+
+def test_a_dask_worker_that_cannot_see_the_project_gives_the_same_archive(reference, tmp_path):
+    """A Dask worker in its own mount namespace, where the project folder is an empty tmpfs: it has
+    the code (a copy of the package and the FMI headers, as an installed cosim has) but none of the
+    configs, FMUs or road files. passive_small.yaml through --scheduler: the worker evaluates every
+    design from the shipped bundle (its files in the worker's own cache), and the archive and
+    pareto.csv equal the local run's."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    prefix = _unshared_mount_prefix() if shutil.which("unshare") else None
+    if prefix is None:
+        pytest.skip("needs a mount namespace (unshare -m, or unshare -r -m)")
+    root = project_root()
+    code = tmp_path / "code"
+    shutil.copytree(root / "orchestrator", code / "orchestrator", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(root / "fmu_src" / "common", code / "fmu_src" / "common")
+    shutil.copytree(root / "build" / "native", code / "build" / "native")
+    out = tmp_path / "unseen"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
+            script = (f"mount -t tmpfs tmpfs {root} && exec {sys.executable} -m distributed.cli.dask_worker "
+                      f"{cluster.scheduler_address} --nworkers 1 --nthreads 1 --no-nanny --no-dashboard")
+            env = {**os.environ, "PYTHONPATH": str(code), "COSIM_CACHE": str(tmp_path / "cache"),
+                   "HOME": str(tmp_path)}
+            worker = subprocess.Popen([*prefix, "sh", "-c", script], cwd=tmp_path, env=env,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+            try:
+                with Client(cluster.scheduler_address) as client:
+                    client.wait_for_workers(1, timeout=120)
+                    seen = client.run(lambda: [os.path.exists(root / "configs"), os.path.exists(root / "fmus")])
+                    assert list(seen.values()) == [[False, False]], seen  # the worker sees no project
+                    address = next(iter(seen))
+                assert optimize(PASSIVE, "--out", out, "--scheduler", cluster.scheduler_address) == 0
+            finally:
+                os.killpg(worker.pid, signal.SIGTERM)
+                worker.wait(timeout=30)
+    rows = records(out / "evaluations.sqlite")
+    assert {r["worker"] for r in rows} == {address}
+    expected = {r["design_key"]: r for r in records(reference / "evaluations.sqlite")}
+    assert {r["design_key"] for r in rows} == set(expected)
+    for r in rows:
+        ref = expected[r["design_key"]]
+        assert (r["objectives"], r["constraints"], r["status"]) == (ref["objectives"], ref["constraints"], ref["status"])
+    assert (out / "pareto.csv").read_text() == (reference / "pareto.csv").read_text()
+    assert sorted(p.name for p in (tmp_path / "cache").iterdir())  # the files came through the bundle
 
 
 def test_dask_scheduler_that_does_not_answer(tmp_path, capsys):
