@@ -99,6 +99,12 @@ class Archive:
                  "slope": json.loads(sl) if sl else {}, "wall_time": w, "worker": wk}
                 for g, x, f, c, s, r, sl, w, wk in cursor]
 
+    def keys_of(self, config_hash: str, generation: int) -> list[str]:
+        """The design keys archived as evaluated in `generation`."""
+        cursor = self.connection.execute("SELECT design_key FROM evaluations WHERE config_hash = ? AND generation = ?",
+                                         (config_hash, generation))
+        return [key for (key,) in cursor]
+
     def count(self, config_hash: str) -> int:
         return self.connection.execute("SELECT COUNT(*) FROM evaluations WHERE config_hash = ?",
                                        (config_hash,)).fetchone()[0]

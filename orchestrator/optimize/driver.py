@@ -27,11 +27,14 @@ from pymoo.problems.static import StaticProblem
 from orchestrator.config.loader import dump_yaml, read_yaml_mapping
 from orchestrator.errors import InputError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
-from orchestrator.optimize.archive import Archive
+from orchestrator.optimize.archive import Archive, design_key
 from orchestrator.optimize.bundle import BaseRun, pack
 from orchestrator.optimize.evaluation import build_base_system, check_design_targets
+from orchestrator.optimize.session import (Checkpoint, HypervolumeStall, MaxGenerations, Outputs, Progress, Session,
+                                           Stopped)
+from orchestrator.optimize.session import run as run_session
 from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
-from orchestrator.optimize.front import automatic_reference, feasible_front, hypervolume
+from orchestrator.optimize.front import feasible_front
 from orchestrator.optimize.outputs import write_outputs, write_text_atomic
 from orchestrator.optimize.spec import OptimizeConfig, config_hash, read_optimize_config
 
@@ -135,6 +138,12 @@ def replay(config: OptimizeConfig, problem: Problem, archive: Archive, state: St
             raise InputError(f"--resume {out}: evaluations.sqlite lacks {missing} of the {len(records)} designs "
                              f"of generation {generation}, which {STATE_FILE} records as done; the archive is "
                              "not the one of this state (restore it, or start a new folder)")
+        asked = {design_key(x) for x in population.get("X")}
+        stray = [key for key in archive.keys_of(state.config_hash, generation) if key not in asked]
+        if stray:
+            raise InputError(f"--resume {out}: evaluations.sqlite holds {len(stray)} evaluations of generation "
+                             f"{generation} that the optimization did not ask for; the archive was changed "
+                             "(restore it, or start a new folder)")
         tell(config, problem, algorithm, population, records)
     return algorithm
 
@@ -146,27 +155,6 @@ def _differences(old: Any, new: Any, path: str = "") -> list[str]:
             found += _differences(old.get(key), new.get(key), f"{path}.{key}" if path else str(key))
         return found
     return [] if old == new else [f"{path}: {old!r} -> {new!r}"]
-
-
-class ProgressLine:
-    def __init__(self, stream: TextIO, n_gen: int) -> None:
-        self.stream, self.n_gen = stream, n_gen
-        self.tty = stream.isatty()
-        self.started = time.perf_counter()
-
-    def show(self, generation: int, evaluations: int, simulated: int, hv: float) -> None:
-        elapsed = time.perf_counter() - self.started
-        rate = simulated / elapsed if elapsed > 0 else 0.0
-        left = elapsed / max(generation, 1) * (self.n_gen - generation)
-        bar = "#" * int(20 * generation / self.n_gen)
-        line = (f"gen {generation:4d}/{self.n_gen} [{bar:<20s}] {evaluations:6d} evals  {rate:6.2f} eval/s  "
-                f"HV {hv:.5g}  {left:6.0f} s left")
-        self.stream.write(("\r" + line) if self.tty else line + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
 
 
 def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> State | None:
@@ -256,51 +244,16 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
         algorithm = new_algorithm(config, problem)
     archive = Archive(out / "evaluations.sqlite")
     archive.set_meta("config_hash", chash)
-    progress = ProgressLine(stream, config.algorithm.n_gen)
-    started = time.perf_counter()
-    total_before = state.seconds["total"]  # the sessions before this one (a resumed run)
-    simulated = 0
-    stop_reason = state.stop_reason or "n_gen reached"
+    session = Session(config, problem, algorithm, archive, executor, state, out, tell,
+                      seconds_before=state.seconds["total"])
+    progress = Progress(stream, config.algorithm.n_gen)
+    terminations = [Stopped(state.stop_reason)]
+    if config.stopping:
+        terminations.append(HypervolumeStall(config.stopping.window, config.stopping.tolerance))
+    terminations.append(MaxGenerations(config.algorithm.n_gen))
     interrupted = False
     try:
-        while state.stop_reason is None and algorithm.has_next():
-            t0 = time.perf_counter()
-            population = algorithm.ask()
-            X = population.get("X")
-            generation = state.generation + 1
-            records: list[dict | None] = [archive.lookup(chash, x) for x in X]
-            todo = [i for i, r in enumerate(records) if r is None]
-
-            def finished(k: int, record: dict, todo: list[int] = todo, records: list = records) -> None:
-                archive.add(chash, generation, record)
-                records[todo[k]] = record
-
-            t1 = time.perf_counter()
-            executor.map([X[i] for i in todo], finished)
-            t2 = time.perf_counter()
-            simulated += len(todo)
-            tell(config, problem, algorithm, population, records)
-            state.generation = generation
-            all_records = archive.rows(chash)
-            if state.reference_point is None:
-                state.reference_point = automatic_reference(all_records)
-            hv = hypervolume(feasible_front(all_records), state.reference_point) if state.reference_point else 0.0
-            state.history.append((generation, len(all_records), hv))
-            state.seconds["evaluations"] += t2 - t1
-            state.seconds["algorithm"] += (t1 - t0) + (time.perf_counter() - t2)
-            # saved with the generation, so a killed session's time is not lost on --resume
-            state.seconds["total"] = total_before + time.perf_counter() - started
-            state.evaluations = len(all_records)
-            save_state(out, state)
-            write_outputs(out, config, all_records, state.history, state.reference_point, final=False)
-            progress.show(generation, len(all_records), simulated, hv)
-            if config.stopping and len(state.history) > config.stopping.window:
-                old = state.history[-1 - config.stopping.window][2]
-                gain = (hv - old) / hv if hv > 0 else 0.0
-                if gain < config.stopping.tolerance:
-                    stop_reason = (f"hypervolume gain {gain:.3g} over the last {config.stopping.window} "
-                                   f"generations is below {config.stopping.tolerance:g}")
-                    break
+        stop_reason = run_session(session, terminations, [Checkpoint(save_state), Outputs(), progress])
     except KeyboardInterrupt:
         interrupted = True
         raise KeyboardInterrupt(f"every finished evaluation is in {out / 'evaluations.sqlite'}; 'cosim optimize "
@@ -309,12 +262,12 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
         progress.close()
         replaced, n_workers = executor.replaced, executor.n_workers
         executor.close(kill=interrupted)
-    state.seconds["total"] = total_before + time.perf_counter() - started
+    state.seconds["total"] = session.seconds_before + time.perf_counter() - session.started
     all_records = archive.rows(chash)
     state.evaluations, state.stop_reason = len(all_records), stop_reason
     save_state(out, state)
     write_outputs(out, config, all_records, state.history, state.reference_point, final=True,
-                  run_info={"stop_reason": stop_reason, "seconds": state.seconds, "simulated_this_session": simulated,
+                  run_info={"stop_reason": stop_reason, "seconds": state.seconds, "simulated_this_session": session.simulated,
                             "workers": n_workers, "scheduler": scheduler,
                             "workers_replaced": replaced, "seed": config.algorithm.seed, "config_hash": chash})
     archive.close()
