@@ -80,7 +80,7 @@ def bench_ecospy(ssp: Path, stop: float) -> tuple[float, int] | str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stop", type=float, default=75.0, help="simulated seconds (>= 60 for the issue's table)")
+    parser.add_argument("--stop", type=float, default=75.0, help="simulated seconds (>= 60 for the table in docs/benchmarks.md)")
     parser.add_argument("--repeat", type=int, default=3, help="runs of (a); the fastest counts")
     parser.add_argument("--skip-slow", action="store_true", help="skip (b) and (c)")
     parser.add_argument("--json", action="store_true", help="also print one machine-readable line")

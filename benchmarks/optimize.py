@@ -2,7 +2,7 @@
 
 Each evaluation simulates 15 s of the non-linear XT28 at a 1 ms step plus the static slope test
 (0.5 s of tilt and 5 s of settling by dynamic relaxation at a 4 ms step).
-Runs the issue's full optimization (30 x 100) with 2 local workers and prints its wall time,
+Runs the full optimization (30 x 100) with 2 local workers and prints its wall time,
 evaluations per second and where the time goes (simulation, metrics, slope test, algorithm); then
 the 2-worker / 1-worker throughput ratio from interleaved short runs (same seed, same designs), with
 the share of CPU time the hypervisor took during each (this machine is shared: its speed drifts).

@@ -1,12 +1,12 @@
 """ISO 2631-1 metrics (orchestrator.metrics) against tabulated, closed-form and hand-computed values.
 
 References:
-* TABLE: domain-data §4.2, exact-centre columns Wk(f_exact), Wd(f_exact), Wk phase (ISO 8041-1:2017
+* TABLE: the exact-centre columns Wk(f_exact), Wd(f_exact), Wk phase (ISO 8041-1:2017
   Annex B Tables B.3/B.8 to 4 s.f.), n = -10 … 26, f = 10^(n/10) Hz.
-* FORMULA: domain-data §4.1 (ISO 2631-1 Annex A with the AMD 1:2010 gain term), transcribed again
+* FORMULA: ISO 2631-1 Annex A with the AMD 1:2010 gain term, transcribed again
   below in `annex_a` independently of orchestrator.metrics.weighting.
-* ISO 8041-1 Table 1: at 100 rad/s (15.915 Hz) Wd = 0.1261, Wk = 0.7718 (domain-data §4.2).
-* Closed forms for sines; hand-computed exposure and Directive 2002/44/EC cases (domain-data §4.4).
+* ISO 8041-1 Table 1: at 100 rad/s (15.915 Hz) Wd = 0.1261, Wk = 0.7718.
+* Closed forms for sines; hand-computed exposure and Directive 2002/44/EC cases (ISO 2631-1 and Directive 2002/44/EC).
 
 The digital filter is measured as applied: a sine through `weight`, the transient skipped, then a
 least-squares fit of sin and cos gives its gain and phase. Measured max deviations from TABLE over
@@ -42,7 +42,7 @@ from orchestrator.metrics import (
 )
 from orchestrator.metrics.weighting import upsampling_factor
 
-# n, Wk(f_exact), Wd(f_exact), Wk phase(f_exact) [deg] — domain-data §4.2
+# n, Wk(f_exact), Wd(f_exact), Wk phase(f_exact) [deg] — ISO 8041-1:2017 Annex B
 TABLE = [
     (-10, 0.03121, 0.06242, 159.77), (-9, 0.04931, 0.09867, 154.25), (-8, 0.07756, 0.1553, 147.07),
     (-7, 0.1207, 0.242, 137.67), (-6, 0.1832, 0.3682, 125.39), (-5, 0.2644, 0.533, 109.95),
@@ -76,7 +76,7 @@ def sine_response(f: float, fs: float, weighting: str, skip: float = 8.0, span: 
 
 
 def annex_a(f: float, f1, f2, f3, f4, q4, f5, q5, f6, q6, k=1.0) -> complex:
-    """ISO 2631-1 Annex A, domain-data §4.1, written out term by term (None = term absent)."""
+    """ISO 2631-1 Annex A, written out term by term (None = term absent)."""
     s = 2j * math.pi * f
     w = lambda fi: 2 * math.pi * fi  # noqa: E731
     h = 1 / (1 + math.sqrt(2) * w(f1) / s + (w(f1) / s) ** 2)
@@ -90,7 +90,7 @@ def annex_a(f: float, f1, f2, f3, f4, q4, f5, q5, f6, q6, k=1.0) -> complex:
     return h
 
 
-OTHERS = {  # domain-data §4.1 rows
+OTHERS = {  # ISO 2631-1 Annex A rows
     "Wc": (0.4, 100, 8.0, 8.0, 0.63, None, None, None, None),
     "We": (0.4, 100, 1.0, 1.0, 0.63, None, None, None, None),
     "Wj": (0.4, 100, None, None, None, 3.75, 0.91, 5.32, 0.91),

@@ -649,7 +649,7 @@ def test_worker_that_cannot_load_the_problem(tmp_path, capsys):
 
 
 def test_a_machine_that_is_not_the_xt28_optimizes_from_a_config_alone(tmp_path, fmus):  # noqa: ARG001
-    """tests/configs/quarter_car_optimize.yaml: the quarter-vehicle fixture (one wheel, no seat, no
+    """tests/fixtures/configs/quarter_car_optimize.yaml: the quarter-vehicle fixture (one wheel, no seat, no
     topology: section) through `cosim optimize`, the slope test off, with no code for it. Every
     evaluation succeeds with a physical answer: the vertical weighted acceleration of the sprung mass
     on class C at 3 m/s is a few tenths of a m/s2, the dynamic tire load a few percent of the static."""

@@ -111,3 +111,21 @@ def test_an_axis_left_null_is_not_measured(iso_run, tmp_path):
     assert metrics["a_v"] == pytest.approx(full["a_wz"], rel=1e-12)
     assert metrics["a8"] == pytest.approx(full["a_wz"], rel=1e-12)
     assert metrics["tire_force_rms_sum"] == full["tire_force_rms_sum"]
+
+
+def test_no_seat_axis_gives_unknown_totals_not_zero(iso_run, tmp_path):
+    """All three seat axes null, the tire forces measured: a_v, A(8) and VDV(8h) are null with the
+    reason (a machine without a seat sensor has unknown exposure, not zero), the Directive's flags
+    are null, and the tire metric is computed as with a seat."""
+    out, _ = iso_run
+    copy = tmp_path / "no_seat"
+    copy.mkdir()
+    for file in ("timeseries.parquet", "config.yaml", ".cosim-result"):
+        (copy / file).write_bytes((out / file).read_bytes())
+    result = cosim("metrics", str(copy), *[a for axis in "xyz" for a in ("--set", f"metrics.seat.{axis}=null")])
+    assert result.returncode == 0, result.stderr
+    assert "no seat signal measured" in result.stdout
+    metrics = json.loads((copy / "metrics.json").read_text())
+    assert all(metrics[m] is None and "null" in metrics["undefined"][m] for m in ("a_v", "a8", "vdv_8h"))
+    assert metrics["directive_2002_44"] is None
+    assert metrics["tire_force_rms_sum"] > 1000.0

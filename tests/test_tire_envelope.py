@@ -1,5 +1,5 @@
 """The enveloping tire (fmu_src/tire_envelope: the tandem cam model of Schmeitz 2004 with circular
-cams, fed by the road's disc envelope fmu_src/road/envelope.c) against the references the issue names:
+cams, fed by the road's disc envelope fmu_src/road/envelope.c) against these references:
 the point tire where the road is smooth, the analytic rolling circle in the rigid limit, the point
 tire's artefact on a log, and the track configs' independence of the road grid and the step size.
 """

@@ -151,8 +151,8 @@ def test_in_straight_running_on_a_flat_road_the_lateral_forces_are_zero(fmus):
 @pytest.mark.parametrize("speed", [0.0, 1.0])
 def test_a_roll_kick_leaves_no_lateral_drift(fmus, speed):
     """A roll-rate kick of 0.1 rad/s on the flat: the machine rolls about a centre near the ground and
-    comes back; standing or at 1 m/s, the centre of mass ends within 5 mm of where it was (the issue's
-    bound; without lateral tire forces it drifted 0.16 m)."""
+    comes back; standing or at 1 m/s, the centre of mass ends within 5 mm of where it was (the
+    acceptance bound; without lateral tire forces it drifted 0.16 m)."""
     result = run([f"components.body.parameters.speed={speed}", "components.body.parameters.init_roll_rate=0.1"])
     y = result.signal("body.y_cm")
     print(f"speed {speed}: sway within [{1e3 * y.min():.2f}, {1e3 * y.max():.2f}] mm, "

@@ -1,4 +1,4 @@
-"""Evaluation metrics as pure functions of recorded signals (DESIGN §6; domain-data §4).
+"""Evaluation metrics as pure functions of recorded signals (docs/metrics.md).
 
 ISO 2631-1 whole-body vibration (frequency weighting, rms, running rms, MTVV, VDV, crest factor, total
 value), daily exposure A(8) and VDV with the Directive 2002/44/EC flags, and the dynamic tyre-load sum.

@@ -1,6 +1,6 @@
 """Combining the seat axes and scaling to a working day: a_v, A(8), 8-hour VDV, Directive 2002/44/EC flags.
 
-ISO 2631-1 Eq. 10 and Annex B; Directive 2002/44/EC Art. 3(2) and Annex Part B (domain-data §4.4).
+ISO 2631-1 Eq. 10 and Annex B; Directive 2002/44/EC Art. 3(2) and Annex Part B.
 The Directive's basis is the highest of the k-weighted axes (1.4·a_wx, 1.4·a_wy, a_wz for a seated
 worker), not the total value a_v.
 """

@@ -91,7 +91,8 @@ def evaluate(frame: pd.DataFrame, criteria: MetricsConfig) -> dict:
         per_wheel, forces = _tire_loads(frame, kept, criteria)
         result.update(tire_force_rms=per_wheel, tire_force_rms_sum=float(sum(per_wheel.values())))
         signals.update(tire_forces=forces, tire_static=criteria.tire_static or "first sample of each force")
-    result["directive_2002_44"] = directive_2002_44(a8=result["a8"], vdv8=result["vdv_8h"])
+    result["directive_2002_44"] = directive_2002_44(a8=result["a8"], vdv8=result["vdv_8h"]) \
+        if result["a8"] is not None else None
     result["sampling_rate"] = fs
     result["signals"] = signals
     return result
@@ -108,6 +109,10 @@ def _seat(kept: pd.DataFrame, seat: SeatSignals, fs: float, exposure: float | No
         for metric in (f"a_w{axis}", f"vdv_{axis}", f"crest_{axis}", f"mtvv_{axis}"):
             result[metric] = None
             result.setdefault("undefined", {})[metric] = f"not measured (metrics.seat.{axis} is null)"
+    if all(name is None for name in named.values()):  # no seat: the totals are not zero, they are unknown
+        for metric in ("a_v", "a8", "vdv_8h"):
+            result[metric] = None
+            result["undefined"][metric] = "not measured (metrics.seat.x, y and z are null)"
     return result
 
 
@@ -128,12 +133,15 @@ def _tire_loads(frame: pd.DataFrame, kept: pd.DataFrame, criteria: MetricsConfig
 def metric_lines(metrics: dict) -> list[str]:
     """A short human summary of the metrics."""
     flags = metrics["directive_2002_44"]
+    tires = metrics["tire_force_rms_sum"]
+    tire_line = f"sum of RMS dynamic tire forces {tires:,.0f} N" if tires is not None else "tire forces not measured"
+    if flags is None:
+        return ["  ISO 2631-1: no seat signal measured", f"  {tire_line}"]
     exceeded = [k for k, v in flags.items() if v]
     a_w = " / ".join("-" if metrics[f"a_w{axis}"] is None else f"{metrics[f'a_w{axis}']:.3f}" for axis in "xyz")
-    tires = metrics["tire_force_rms_sum"]
     return [
         f"  ISO 2631-1: a_w x/y/z {a_w} m/s2, "
         f"a_v {metrics['a_v']:.3f} m/s2, VDV(8h) {metrics['vdv_8h']:.2f} m/s^1.75, A(8) {metrics['a8']:.3f} m/s2",
         f"  Directive 2002/44/EC: {'exceeds ' + ', '.join(exceeded) if exceeded else 'below the action values'}; "
-        + (f"sum of RMS dynamic tire forces {tires:,.0f} N" if tires is not None else "tire forces not measured"),
+        + tire_line,
     ]

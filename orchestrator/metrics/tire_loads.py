@@ -1,4 +1,4 @@
-"""Terrain friendliness: the dynamic tyre loads, Σ_i RMS(F_i(t) − F_i,static) over the wheels (DESIGN §6).
+"""Terrain friendliness: the dynamic tyre loads, Σ_i RMS(F_i(t) − F_i,static) over the wheels (docs/metrics.md).
 
 Forces in N. F_i,static is the static equilibrium load of wheel i at the start of the run, given per
 wheel by the caller; the deviation from it is not de-meaned, so a lasting load shift counts too.

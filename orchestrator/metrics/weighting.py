@@ -1,6 +1,6 @@
 """ISO 2631-1 frequency weightings (Annex A; ISO 8041-1:2017 Table 3) as analog responses and digital filters.
 
-The analog weighting is H(s) = Hh·Hl·Ht·Hs (domain-data §4.1): band-limiting high-pass Hh and low-pass Hl
+The analog weighting is H(s) = Hh·Hl·Ht·Hs (ISO 2631-1:1997 Annex A, with Amendment 1:2010): band-limiting high-pass Hh and low-pass Hl
 (Butterworth, Q = 1/√2, corners f1, f2), a–v transition Ht = K(1 + s/ω3)/(1 + s/(Q4ω4) + (s/ω4)²) and
 upward step Hs = (1 + s/(Q5ω5) + (s/ω5)²)/(1 + s/(Q6ω6) + (s/ω6)²)·(ω5/ω6)² (gain term per AMD 1:2010,
 so Hs → 1 at high frequency). Accelerations in m/s², frequencies in Hz, the weighting is dimensionless.
@@ -51,7 +51,7 @@ SETTLING_DECAY = 0.01  # a filter has settled when its slowest mode has decayed 
 
 @dataclass(frozen=True)
 class Weighting:
-    """Parameters of one weighting (domain-data §4.1); frequencies in Hz, None where the table has '–'."""
+    """Parameters of one weighting (ISO 2631-1:1997 Annex A, with Amendment 1:2010); frequencies in Hz, None where the table has '–'."""
 
     name: str
     f1: float

@@ -244,7 +244,7 @@ def check_executor_args(workers: int | None, scheduler: str | None, stream: Text
     host = match.group(2).strip("[]")
     if match.group(1) == "tcp" and host not in ("127.0.0.1", "localhost", "::1") and not host.startswith("127."):
         print(f"warning: --scheduler {scheduler} is neither on this machine nor TLS: an unauthenticated Dask "
-              "cluster runs code for anyone who reaches it; on a network use Dask's TLS security (README)",
+              "cluster runs code for anyone who reaches it; on a network use Dask's TLS security (docs/optimization.md)",
               file=stream)
 
 
