@@ -213,6 +213,10 @@ FOLDER_CASES = [
                  "../", str(configs_dir()) + "/"), "res/timeseries.parquet": b"PAR1 not really",
                     "res/.cosim-result": json.dumps({"files": ["config.yaml", "timeseries.parquet"]})}),
     run_case("metrics-not-a-result-folder", "metrics", "res", says=["res", "no config.yaml"], files={"res/a": ""}),
+    *(run_case(f"metrics-set-{key}", "metrics", "res", "--set", f"{key}={value}", says=[f"--set {key}", "only metrics.*"],
+               files={"res/config.yaml": "{}", "res/timeseries.parquet": b"x",
+                      "res/.cosim-result": json.dumps({"files": ["config.yaml", "timeseries.parquet"]})})
+      for key, value in (("experiment.stop", 5), ("metrics.enabled", "false"))),
 ]
 
 ZDT1 = str(configs_dir() / "optimize" / "tests" / "zdt1.yaml")
@@ -549,15 +553,69 @@ def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, c
 def test_a_scheduler_off_this_machine_without_tls_is_warned_about():
     import io
 
+    import dask
+
+    from orchestrator.errors import InputError
     from orchestrator.optimize.executors import check_executor_args
 
     stream = io.StringIO()
     check_executor_args(None, "tcp://10.1.2.3:8786", stream)
     assert "neither on this machine nor TLS" in stream.getvalue()
-    for quiet in ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tls://10.1.2.3:8786"):
+    for quiet in ("tcp://127.0.0.1:8786", "tcp://localhost:8786"):
         stream = io.StringIO()
         check_executor_args(None, quiet, stream)
         assert stream.getvalue() == "", quiet
+    with dask.config.set({"distributed.comm.tls": {"ca-file": "ca.pem", "client": {"cert": "c.pem", "key": "k.pem"}}}):
+        stream = io.StringIO()
+        check_executor_args(None, "tls://10.1.2.3:8786", stream)
+        assert stream.getvalue() == ""
+    with pytest.raises(InputError, match="needs Dask's TLS settings"):  # tls:// with no certificates set
+        check_executor_args(None, "tls://10.1.2.3:8786", io.StringIO())
+
+
+OPTIMIZER_CASES = [
+    run_case("optimize-seed-negative", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set", "algorithm.seed=-1",
+             says=["algorithm.seed", "-1"]),
+    run_case("optimize-population-huge", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set",
+             "algorithm.pop_size=1000000000", says=["algorithm.pop_size", "100000"]),
+    run_case("optimize-duplicate-variable-name", "optimize", "f.yaml", "--workers", "1", "--out", "o",
+             says=["f.yaml", "variables.1", "'a'"], files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+             "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}, {name: a, lower: 0, upper: 1, drives: [f.x2]}]\n"
+             "objectives: [f1, f2]\n"}),
+    run_case("optimize-two-variables-one-target", "optimize", "f.yaml", "--workers", "1", "--out", "o",
+             says=["f.yaml", "f.x1", "drives already"], files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+             "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}, {name: b, lower: 0, upper: 1, drives: [f.x1]}]\n"
+             "objectives: [f1, f2]\n"}),
+    run_case("optimize-function-objective-count", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set",
+             "objectives=[f1, f2, f3]", "--set", "reference_point=[1, 1, 1]", says=["objectives", "returned 2 values"]),
+    run_case("optimize-tls-without-certificates", "optimize", ZDT1, "--out", "o", "--scheduler", "tls://127.0.0.1:1",
+             says=["--scheduler tls://127.0.0.1:1", "TLS settings"]),
+    run_case("optimize-neither-base-nor-function", "optimize", "f.yaml", "--out", "o", says=["f.yaml", "neither"],
+             files={"f.yaml": "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}]\nobjectives: [f1]\n"}),
+]
+
+
+@pytest.mark.parametrize("case", OPTIMIZER_CASES, ids=lambda c: c.id)
+def test_bad_optimizer_input_exits_2_and_writes_nothing(case, tmp_path, capsys, monkeypatch):
+    check(case, tmp_path, capsys, monkeypatch)
+
+
+def test_a_damaged_archive_row_is_refused_on_resume(tmp_path, capsys):
+    """A row of evaluations.sqlite whose JSON was damaged by hand: --resume exits 2 naming the archive,
+    and leaves it as it is."""
+    import sqlite3
+
+    out = tmp_path / "o"
+    settings = ["--workers", "1", "--set", "algorithm.n_gen=2", "--set", "algorithm.pop_size=4"]
+    assert main(["optimize", ZDT1, "--out", str(out), *settings]) == 0
+    with sqlite3.connect(out / "evaluations.sqlite") as connection:
+        connection.execute("UPDATE evaluations SET objectives = '[\"a\", 1' WHERE id = 2")
+    before = (out / "evaluations.sqlite").read_bytes()
+    capsys.readouterr()
+    assert main(["optimize", ZDT1, "--out", str(out), "--resume", *settings]) == 2
+    err = capsys.readouterr().err
+    assert "evaluations.sqlite" in err and "damaged" in err and "Traceback" not in err
+    assert (out / "evaluations.sqlite").read_bytes() == before
 
 
 def test_ctrl_c_stops_an_optimization_with_one_line(fmus, tmp_path):

@@ -74,10 +74,26 @@ class Archive:
             "FROM evaluations WHERE config_hash = ? AND design_key = ?", (config_hash, design_key(x))).fetchone()
         if row is None:
             return None
-        return {"x": json.loads(row[0]), "objectives": json.loads(row[1]) if row[1] else None,
-                "constraints": json.loads(row[2]) if row[2] else None, "status": row[3], "reason": row[4],
-                "slope": json.loads(row[5]) if row[5] else {}, "wall_time": row[6], "worker": row[7],
-                "generation": row[8], "cached": True}
+        x, objectives, constraints, slope = self._decoded(row[0], row[1], row[2], row[5])
+        return {"x": x, "objectives": objectives, "constraints": constraints, "status": row[3], "reason": row[4],
+                "slope": slope, "wall_time": row[6], "worker": row[7], "generation": row[8], "cached": True}
+
+    def _decoded(self, x: str, objectives: str | None, constraints: str | None, slope: str | None) -> tuple:
+        """A row's JSON columns as data; InputError when one is not what cosim writes (the archive
+        was changed by hand or damaged)."""
+        try:
+            values = (json.loads(x), json.loads(objectives) if objectives else None,
+                      json.loads(constraints) if constraints else None, json.loads(slope) if slope else {})
+            if not (isinstance(values[0], list) and all(v is None or isinstance(v, list) for v in values[1:3])
+                    and isinstance(values[3], dict)):
+                raise ValueError("a column has the wrong type")
+            float_lists = [values[0], *(v for v in values[1:3] if v is not None)]
+            if not all(isinstance(n, (int, float)) and not isinstance(n, bool) for v in float_lists for n in v):
+                raise ValueError("a number list holds something else")
+        except (ValueError, TypeError) as e:
+            raise InputError(f"{self.path}: an evaluation row is damaged ({e}); the archive is left as it is "
+                             "(restore it, or start a new folder)") from None
+        return values
 
     def add(self, config_hash: str, generation: int, record: dict[str, Any]) -> None:
         """Commit one finished evaluation (a repeat of an archived design is ignored)."""
@@ -94,10 +110,12 @@ class Archive:
         cursor = self.connection.execute(
             "SELECT generation, x, objectives, constraints, status, reason, slope, wall_time, worker FROM evaluations "
             "WHERE config_hash = ? ORDER BY id", (config_hash,))
-        return [{"generation": g, "x": json.loads(x), "objectives": json.loads(f) if f else None,
-                 "constraints": json.loads(c) if c else None, "status": s, "reason": r,
-                 "slope": json.loads(sl) if sl else {}, "wall_time": w, "worker": wk}
-                for g, x, f, c, s, r, sl, w, wk in cursor]
+        rows = []
+        for g, x, f, c, s, r, sl, w, wk in cursor:
+            x, f, c, sl = self._decoded(x, f, c, sl)
+            rows.append({"generation": g, "x": x, "objectives": f, "constraints": c, "status": s, "reason": r,
+                         "slope": sl, "wall_time": w, "worker": wk})
+        return rows
 
     def keys_of(self, config_hash: str, generation: int) -> list[str]:
         """The design keys archived as evaluated in `generation`."""

@@ -29,7 +29,7 @@ from orchestrator.errors import InputError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
 from orchestrator.optimize.archive import Archive, design_key
 from orchestrator.optimize.bundle import BaseRun, pack
-from orchestrator.optimize.evaluation import build_base_system, check_design_targets
+from orchestrator.optimize.evaluation import FunctionEvaluator, build_base_system, check_design_targets
 from orchestrator.optimize.session import (Checkpoint, HypervolumeStall, MaxGenerations, Outputs, Progress, Session,
                                            Stopped)
 from orchestrator.optimize.session import run as run_session
@@ -201,6 +201,8 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     config, loaded = read_optimize_config(config_path, overrides)
     check_function_allowed(config, loaded.origin(("function",)), allow_code)
     base_data, base = None, None
+    if config.function:
+        FunctionEvaluator(config).check_names()
     if config.base:
         base = BaseRun.load(config)
         system = build_base_system(base)

@@ -221,7 +221,24 @@ class FunctionEvaluator:
         values = self.function(np.asarray(x, dtype=float))
         if isinstance(values, dict):
             return values
-        return {name: float(v) for name, v in zip(self.config.objectives, np.atleast_1d(values))}
+        values = np.atleast_1d(values)
+        if len(values) != len(self.config.objectives):
+            raise ValueError(f"function {self.config.function} returned {len(values)} values for the "
+                             f"{len(self.config.objectives)} objectives {', '.join(self.config.objectives)}")
+        return {name: float(v) for name, v in zip(self.config.objectives, values)}
+
+    def check_names(self) -> None:
+        """InputError when the function's answer at the lower bounds does not give the objectives and
+        constraints the config names (checked once, before any worker starts)."""
+        try:
+            values = self.metrics(np.array([v.lower for v in self.config.variables]))
+        except ValueError as e:
+            raise InputError(f"objectives: {e}") from None
+        for key, name in [*(("objectives", o) for o in self.config.objectives),
+                          *(("constraints", c.metric) for c in self.config.constraints)]:
+            if name not in values:
+                raise InputError(f"{key}: '{name}' is not among what {self.config.function} returns"
+                                 f"{did_you_mean(name, values)}; it returns {', '.join(values)}")
 
     def close(self) -> None:
         pass

@@ -241,6 +241,14 @@ def check_executor_args(workers: int | None, scheduler: str | None, stream: Text
     if not match or not 0 < int(match.group(3)) < 65536:
         raise InputError(f"--scheduler {scheduler}: expected a Dask scheduler address tcp://HOST:PORT "
                          "(or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786")
+    if match.group(1) == "tls":
+        import dask
+
+        tls = dask.config.get("distributed.comm.tls", default={}) or {}
+        if not (tls.get("ca-file") and (tls.get("client") or {}).get("cert")):
+            raise InputError(f"--scheduler {scheduler}: a tls:// scheduler needs Dask's TLS settings "
+                             "(distributed.comm.tls.ca-file, .client.cert and .client.key in the Dask config, or "
+                             "DASK_DISTRIBUTED__COMM__TLS__CA_FILE, ...); none are set (docs/optimization.md)")
     host = match.group(2).strip("[]")
     if match.group(1) == "tcp" and host not in ("127.0.0.1", "localhost", "::1") and not host.startswith("127."):
         print(f"warning: --scheduler {scheduler} is neither on this machine nor TLS: an unauthenticated Dask "
@@ -264,7 +272,7 @@ class DaskExecutor:
         self.bundle = bundle or pack(config)
         try:
             self.client = Client(address, timeout=f"{connect_timeout}s")
-        except (OSError, TimeoutError) as e:
+        except (OSError, TimeoutError, TypeError, ValueError) as e:
             raise InputError(f"--scheduler {address}: no Dask scheduler answered within {connect_timeout:g} s "
                              f"({type(e).__name__}); start one with 'dask scheduler' and workers with "
                              f"'dask worker {address}'") from None

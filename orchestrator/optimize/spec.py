@@ -89,9 +89,9 @@ class Slope(Strict):
 
 class Algorithm(Strict):
     name: Literal["nsga2"] = "nsga2"
-    pop_size: int = Field(30, ge=2)
-    n_gen: int = Field(100, ge=1)
-    seed: int = 1
+    pop_size: int = Field(30, ge=2, le=100_000)
+    n_gen: int = Field(100, ge=1, le=1_000_000)
+    seed: int = Field(1, ge=0, le=2**32 - 1, description="pymoo's seed (numpy's generator takes 0 .. 2^32-1)")
 
 
 class Stopping(Strict):
@@ -121,9 +121,25 @@ class OptimizeConfig(Strict):
 
     @model_validator(mode="after")
     def _one_problem(self) -> "OptimizeConfig":
-        if (self.base is None) == (self.function is None):
+        if self.base is None and self.function is None:
+            raise ValueError("give base (a run config) or function (module:callable): neither is given")
+        if self.base is not None and self.function is not None:
             raise ValueError("give either base (a run config) or function (module:callable), not both")
-        driven = {target: v.name for v in self.variables for target in v.drives}
+        names: dict[str, int] = {}
+        driven: dict[str, str] = {}
+        for k, variable in enumerate(self.variables):
+            if variable.name in names:
+                raise ValueError(f"variables.{k}: the name '{variable.name}' is that of variables.{names[variable.name]}; "
+                                 "each design variable needs its own name")
+            names[variable.name] = k
+            for target in variable.drives:
+                if target in driven:
+                    raise ValueError(f"variables.{k}: '{variable.name}' drives {target}, which '{driven[target]}' "
+                                     "drives already; a parameter takes one design variable")
+                driven[target] = variable.name
+        for k, name in enumerate(self.objectives):
+            if name in self.objectives[:k]:
+                raise ValueError(f"objectives.{k}: '{name}' is named twice")
         for target in self.slope.parameters:
             if target in driven:
                 raise ValueError(f"slope.parameters: '{target}' is driven by design variable "

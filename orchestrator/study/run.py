@@ -240,6 +240,11 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
     target = folder / "metrics.json"
     if target.is_symlink() or (target.exists() and not target.is_file()):
         raise InputError(f"{target}: exists and is not a file cosim wrote; nothing written")
+    for override in overrides or []:
+        key = override.partition("=")[0].strip()
+        if not key.startswith("metrics.") or key == "metrics.enabled":
+            raise InputError(f"--set {override}: cosim metrics recomputes the metrics of a finished run and takes "
+                             "only metrics.* settings (not metrics.enabled); to change the run itself, run it again")
     loaded = load_config(config_file, overrides)
     config = parse_run_config(loaded)
     import pandas as pd
