@@ -642,3 +642,22 @@ def test_ctrl_c_stops_an_optimization_with_one_line(fmus, tmp_path):
                               "--set", "algorithm.n_gen=6", "--set", "algorithm.pop_size=4"], capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
     assert json.loads((out / "state.json").read_text())["generation"] == 6
+
+
+def test_ctrl_c_as_a_run_ends_still_says_so(fmus, tmp_path, monkeypatch, capsys):
+    """Ctrl-C after the loop's last progress check (the run completes) or while the results are being
+    written: the results are written whole, the command says it was interrupted, and exits 130."""
+    import orchestrator.study.run as run_module
+
+    simulate = run_module._simulate
+
+    def interrupted_at_the_end(prepared, master, interrupt):  # noqa: ANN001, ANN202
+        outcome = simulate(prepared, master, interrupt)
+        interrupt.requested = True  # as the SIGINT handler does
+        return outcome
+
+    monkeypatch.setattr(run_module, "_simulate", interrupted_at_the_end)
+    out = tmp_path / "r"
+    assert main(["run", ISO, *QUICK, "--out", str(out)]) == 130
+    assert "interrupted (Ctrl-C) as the run ended: its results are complete" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-result", "config.yaml", "run.json", "timeseries.parquet"]

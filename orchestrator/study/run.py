@@ -159,10 +159,12 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
                      [s.name for s in prepared.system.recorded],
                      f"{prepared.loaded.origin(('experiment', 'stop'))}: experiment.stop")
     out = out or Path("results") / Path(config_path).stem
-    with ResultFolder(out, overwrite=force) as folder:
+    # Ctrl-C from here on sets a flag: the run stops at its next progress check, and the results
+    # (whole, or the series so far) are written before the command says so and exits 130.
+    with InterruptFlag() as interrupt, ResultFolder(out, overwrite=force) as folder:
         rows, columns = RecordBuffers.shape(prepared.system)
         folder.require_space(8 * rows * (columns + 1) + 2**20)  # the series uncompressed, plus the small files
-        result, wall = _simulate(prepared, master)
+        result, wall = _simulate(prepared, master, interrupt)
         frame = result.frame()
         metrics, metrics_error = _metrics(prepared, result, frame)
         record = run_record(prepared, result, wall, master)
@@ -187,28 +189,30 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         print(f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s: the series up to then is written",
               file=sys.stderr)
         return 130
+    if interrupt.requested:
+        print("interrupted (Ctrl-C) as the run ended: its results are complete and written", file=sys.stderr)
+        return 130
     if not result.ok:
         return 1
     return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
 
 
-def _simulate(prepared: PreparedRun, master: str) -> tuple[RunResult, float]:
+def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> tuple[RunResult, float]:
     """The run's result and its wall time, s. The FMUs run in a child process (`run_isolated`), so a
     crash in one is a failed run with its series so far; Ctrl-C stops the run within a progress
     interval and keeps the series (status 'interrupted'); an FMU that fails before the first step is
     a failed run without a series."""
     started = time.perf_counter()
     bar = ProgressBar(sys.stderr, prepared.source.stem) if sys.stderr.isatty() else None
-    with InterruptFlag() as interrupt:
-        try:
-            result = run_isolated(prepared.system, master,
-                                  progress=(lambda fraction: bar(int(1000 * fraction), 1000)) if bar else None,
-                                  interrupted=lambda: interrupt.requested,
-                                  while_running=lambda: _import_in_background(prepared.config.metrics.enabled))
-        except SimulationError as e:  # failed before the first step: no time series to keep
-            result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
-                               values=np.empty((0, len(prepared.system.recorded))), status="failed",
-                               reason=str(e), failure_time=prepared.config.experiment.start)
+    try:
+        result = run_isolated(prepared.system, master,
+                              progress=(lambda fraction: bar(int(1000 * fraction), 1000)) if bar else None,
+                              interrupted=lambda: interrupt.requested,
+                              while_running=lambda: _import_in_background(prepared.config.metrics.enabled))
+    except SimulationError as e:  # failed before the first step: no time series to keep
+        result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
+                           values=np.empty((0, len(prepared.system.recorded))), status="failed",
+                           reason=str(e), failure_time=prepared.config.experiment.start)
     if bar:
         bar.close()
     return result, time.perf_counter() - started
