@@ -31,7 +31,7 @@ class Simulator:
     def run(self, parameters: dict[tuple[str, str], object] | None = None, master: str = "native",
             progress: Callable[[int, int], bool] | None = None, into: RecordBuffers | None = None) -> RunResult:
         """One run from the start time to the stop time; `parameters` override the configured ones;
-        `into`: where the compiled loop records (see `RecordBuffers`)."""
+        `into`: where the master records (see `RecordBuffers`)."""
         buffer = self.loaded.initialize(parameters)
         if master not in ("native", "reference"):
             raise ValueError(f"master must be 'native' or 'reference', not {master!r}")
@@ -39,7 +39,7 @@ class Simulator:
             self._native = NativeMaster(self.loaded)
         loop_started = time.time()
         if master == "reference":
-            result = run_reference(self.loaded, buffer, progress=progress)
+            result = run_reference(self.loaded, buffer, progress=progress, into=into)
         else:
             result = self._native.run(buffer, progress=progress, into=into)
         result.loop_started = loop_started

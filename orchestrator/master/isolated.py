@@ -1,6 +1,6 @@
 """One run in a child process, so that an FMU that crashes (a segfault in native code) ends the run,
 not the program: the parent reports the FMU, the time and the signal, and keeps the series the
-compiled loop had recorded into memory both processes share.
+master had recorded into memory both processes share.
 
 Linux and macOS only (`fork`): the child inherits the built system and loads the FMUs itself.
 """
@@ -35,11 +35,8 @@ def _child(system: System, master: str, memory: mmap.mmap, connection) -> None: 
             if stop[0] and result.status == "cancelled":
                 result.status = "interrupted"
                 result.reason = f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s"
-        shared = master == "native"
-        rows = len(result.time)
-        if shared:  # the series is in the shared memory already: send only what describes it
-            result = replace(result, time=np.empty(0), values=np.empty((0, 0)))
-        connection.send(("result", result, rows, shared))
+        rows = len(result.time)  # the series is in the shared memory already: send only what describes it
+        connection.send(("result", replace(result, time=np.empty(0), values=np.empty((0, 0))), rows))
     except InputError as e:
         connection.send(("input", str(e)))
     except SimulationError as e:
@@ -112,10 +109,9 @@ def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResu
         raise SimulationError(message[1])
     if kind == "internal":
         raise RuntimeError(message[1])
-    result, rows, shared = message[1], message[2], message[3]
-    if shared:
-        result.time = buffers.record_time[:rows].copy()
-        result.values = buffers.record[:rows, : len(system.recorded)].copy()
+    result, rows = message[1], message[2]
+    result.time = buffers.record_time[:rows].copy()
+    result.values = buffers.record[:rows, : len(system.recorded)].copy()
     return result
 
 

@@ -7,7 +7,7 @@ function pointers, buffer slots) and makes one call that runs the whole experime
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, c_double, c_int, c_long, c_uint, c_void_p
+from ctypes import POINTER, c_char_p, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
 from pathlib import Path
 from typing import Callable
 
@@ -15,9 +15,12 @@ import numpy as np
 
 from orchestrator.fmu.native import load_helper
 from orchestrator.master.loaded import LoadedSystem, steps_of
-from orchestrator.master.result import RecordBuffers, RunResult, failure_reason
+from orchestrator.errors import BuildError
+from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
+from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
+LAYOUT_VERSION = 2  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
 
 
@@ -35,12 +38,10 @@ class LoopComponent(ctypes.Structure):
         ("n_outputs", c_int),
         ("output_vr", POINTER(c_uint)),
         ("output_offset", c_int),
-        ("step_seconds", c_double),
-        ("call_seconds", c_double),
     ]
 
 
-class LoopRun(ctypes.Structure):
+class Stepping(ctypes.Structure):
     _fields_ = [
         ("n_components", c_int),
         ("components", POINTER(LoopComponent)),
@@ -55,40 +56,123 @@ class LoopRun(ctypes.Structure):
         ("buffer", POINTER(c_double)),
         ("at_step_start", POINTER(c_double)),
         ("at_previous_step", POINTER(c_double)),
-        ("n_record", c_int),
-        ("record_index", POINTER(c_int)),
-        ("decimation", c_int),
-        ("record", POINTER(c_double)),
-        ("record_time", POINTER(c_double)),
-        ("n_limits", c_int),
-        ("limit_index", POINTER(c_int)),
-        ("limit_low", POINTER(c_double)),
-        ("limit_high", POINTER(c_double)),
-        ("progress", ProgressCallback),
-        ("progress_every", c_long),
-        ("where", POINTER(c_double)),
-        ("steps_done", c_long),
-        ("rows_written", c_long),
-        ("failure", c_int),
-        ("failed_component", c_int),
-        ("failed_signal", c_int),
-        ("fmi_status", c_int),
-        ("failure_time", c_double),
-        ("loop_seconds", c_double),
-        ("timed_loop_seconds", c_double),
     ]
 
+
+class Outcome(ctypes.Structure):
+    _fields_ = [
+        ("steps_done", c_long),
+        ("failure", c_int),
+        ("failed_component", c_int),
+        ("fmi_status", c_int),
+        ("failed_signal", c_int),
+        ("failure_time", c_double),
+        ("loop_seconds", c_double),
+    ]
+
+
+class CrashLocation(ctypes.Structure):
+    _fields_ = [("where", POINTER(c_double))]
+
+
+class CallTimer(ctypes.Structure):
+    _fields_ = [
+        ("every", c_int),
+        ("step_seconds", POINTER(c_double)),
+        ("call_seconds", POINTER(c_double)),
+        ("timed_loop_seconds", c_double),
+        ("n_components", c_int),  # from here on: the C side's working state
+        ("steps_begun", c_long),
+        ("timed_steps", c_long),
+        ("timing", c_int),
+        ("step_started", c_double),
+        ("call_started", c_double),
+        ("do_step_started", c_double),
+    ]
+
+
+class LimitChecker(ctypes.Structure):
+    _fields_ = [
+        ("n_limits", c_int),
+        ("slot", POINTER(c_int)),
+        ("low", POINTER(c_double)),
+        ("high", POINTER(c_double)),
+    ]
+
+
+class Progress(ctypes.Structure):
+    _fields_ = [("callback", ProgressCallback), ("every", c_long)]
+
+
+class Recorder(ctypes.Structure):
+    _fields_ = [
+        ("n_signals", c_int),
+        ("slot", POINTER(c_int)),
+        ("decimation", c_int),
+        ("rows", POINTER(c_double)),
+        ("time", POINTER(c_double)),
+        ("rows_written", c_long),
+    ]
+
+
+class LoopRun(ctypes.Structure):
+    _fields_ = [
+        ("stepping", Stepping),
+        ("crash_location", CrashLocation),
+        ("call_timer", CallTimer),
+        ("limit_checker", LimitChecker),
+        ("progress", Progress),
+        ("recorder", Recorder),
+        ("outcome", Outcome),
+    ]
+
+
+MIRRORS = (LoopComponent, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
+# The call timer times every TIMED_EVERY-th step: three clock reads per component and step cost
+# about 0.3 us of a 10 us step, and the steps are alike.
+TIMED_EVERY = 16
 
 _library: ctypes.CDLL | None = None
 
 
 def load_library() -> ctypes.CDLL:
+    """The compiled loop, its structs and failure names checked against the mirrors here."""
     global _library
     if _library is None:
-        _library = load_helper(SOURCE)
-        _library.cosim_loop_run.argtypes = [POINTER(LoopRun)]
-        _library.cosim_loop_run.restype = c_int
+        library = load_helper(SOURCE)
+        library.cosim_loop_run.argtypes = [POINTER(LoopRun)]
+        library.cosim_loop_run.restype = c_int
+        library.cosim_layout_version.restype = c_int
+        library.cosim_struct_size.argtypes = [c_char_p]
+        library.cosim_struct_size.restype = c_size_t
+        library.cosim_failure_name.argtypes = [c_int]
+        library.cosim_failure_name.restype = c_char_p
+        check_layout(library)
+        _library = library
     return _library
+
+
+def check_layout(library: ctypes.CDLL, mirrors: tuple[type[ctypes.Structure], ...] = MIRRORS) -> None:
+    """Raise BuildError unless the library's layout version, the size of each struct and the
+    failure names agree with the ctypes mirrors and `Failure`."""
+    where = f"{SOURCE.name} and its ctypes mirrors in {Path(__file__).name}"
+    version = library.cosim_layout_version()
+    if version != LAYOUT_VERSION:
+        raise BuildError(f"{where} disagree: layout version {version} in C, {LAYOUT_VERSION} in Python "
+                         "(change both together)")
+    for mirror in mirrors:
+        size = library.cosim_struct_size(mirror.__name__.encode())
+        if size != ctypes.sizeof(mirror):
+            said = f"{size} bytes" if size else "unknown"
+            raise BuildError(f"{where} disagree: struct {mirror.__name__} is {said} in C and "
+                             f"{ctypes.sizeof(mirror)} bytes in Python (layout version {version} in both: "
+                             "change the fields of both together and bump LAYOUT_VERSION)")
+    names = []
+    while (name := library.cosim_failure_name(len(names))) is not None:
+        names.append(name.decode())
+    if names != [f.name for f in Failure]:
+        raise BuildError(f"{where} disagree: the failures are {names} in C and {[f.name for f in Failure]} "
+                         "in Python (orchestrator/master/result.py)")
 
 
 def _pointer(array: np.ndarray, ctype):  # noqa: ANN001, ANN202
@@ -127,6 +211,8 @@ class NativeMaster:
         self.limit_index = self._array(layout.limit_slots, np.int32, c_int)
         self.limit_low = self._array(layout.limit_low, np.float64, c_double)
         self.limit_high = self._array(layout.limit_high, np.float64, c_double)
+        self.step_seconds = np.zeros(n)
+        self.call_seconds = np.zeros(n)
 
     def _array(self, values, dtype, ctype):  # noqa: ANN001, ANN202
         array = np.ascontiguousarray(np.asarray(values, dtype=dtype))
@@ -143,66 +229,61 @@ class NativeMaster:
         system = loaded.system
         experiment = system.config.experiment
         n_steps, accumulate = steps_of(experiment)
-        decimation = system.config.record.decimation
         into = into or RecordBuffers.allocate(system)
-        record, record_time = into.record, into.record_time
         buffer = np.ascontiguousarray(buffer, dtype=np.float64)
         scratch = np.empty((2, max(buffer.size, 1)))
         for k, slave in enumerate(loaded.slaves):
             self.components[k].component = slave.component
-            self.components[k].step_seconds = 0.0
-            self.components[k].call_seconds = 0.0
         run = LoopRun()
-        run.n_components = len(system.components)
-        run.components = self.components
-        run.order = self.order
-        run.jacobi = int(experiment.master == "jacobi")
-        run.extrapolation = experiment.extrapolation
-        run.accumulate_time = int(accumulate)
-        run.start, run.step, run.n_steps = experiment.start, experiment.step, n_steps
-        run.n_buffer = buffer.size
-        run.buffer = _pointer(buffer, c_double)
-        run.at_step_start = _pointer(scratch[0], c_double)
-        run.at_previous_step = _pointer(scratch[1], c_double)
-        run.n_record = len(layout.record_slots)
-        run.record_index = self.record_index
-        run.decimation = decimation
-        run.record = _pointer(record, c_double)
-        run.record_time = _pointer(record_time, c_double)
-        run.n_limits = len(layout.limit_slots)
-        run.limit_index, run.limit_low, run.limit_high = self.limit_index, self.limit_low, self.limit_high
+        s = run.stepping
+        s.n_components = len(system.components)
+        s.components = self.components
+        s.order = self.order
+        s.jacobi = int(experiment.master == "jacobi")
+        s.extrapolation = experiment.extrapolation
+        s.accumulate_time = int(accumulate)
+        s.start, s.step, s.n_steps = experiment.start, experiment.step, n_steps
+        s.n_buffer = buffer.size
+        s.buffer = _pointer(buffer, c_double)
+        s.at_step_start = _pointer(scratch[0], c_double)
+        s.at_previous_step = _pointer(scratch[1], c_double)
+        run.crash_location.where = _pointer(into.where, c_double)
+        run.call_timer.every = TIMED_EVERY
+        run.call_timer.step_seconds = _pointer(self.step_seconds, c_double)
+        run.call_timer.call_seconds = _pointer(self.call_seconds, c_double)
+        limits = run.limit_checker
+        limits.n_limits = len(layout.limit_slots)
+        limits.slot, limits.low, limits.high = self.limit_index, self.limit_low, self.limit_high
         callback = ProgressCallback(lambda step, total: int(bool(progress(step, total)))) if progress else ProgressCallback()
-        run.progress = callback
-        run.progress_every = progress_every
-        run.where = _pointer(into.where, c_double)
+        run.progress.callback = callback
+        run.progress.every = progress_every
+        recorder = run.recorder
+        recorder.n_signals = len(layout.record_slots)
+        recorder.slot = self.record_index
+        recorder.decimation = system.config.record.decimation
+        recorder.rows = _pointer(into.record, c_double)
+        recorder.time = _pointer(into.record_time, c_double)
         self.library.cosim_loop_run(ctypes.byref(run))
-        return self._result(run, record, record_time, buffer)
+        return self._result(run, into, buffer)
 
-    def _result(self, run: LoopRun, record: np.ndarray, record_time: np.ndarray, buffer: np.ndarray) -> RunResult:
+    def _result(self, run: LoopRun, into: RecordBuffers, buffer: np.ndarray) -> RunResult:
         system, layout = self.loaded.system, self.loaded.layout
         names = [c.name for c in system.components]
-        n_rows = run.rows_written
+        n_rows = run.recorder.rows_written
+        c = run.outcome
+        outcome = RunOutcome(steps_done=c.steps_done, failure=Failure(c.failure), failed_component=c.failed_component,
+                             failed_signal=c.failed_signal, failure_time=c.failure_time)
         result = RunResult(
             columns=[s.name for s in system.recorded],
-            time=record_time[:n_rows].copy(),
-            values=record[:n_rows, : len(layout.record_slots)].copy(),
-            steps=run.steps_done,
-            loop_seconds=run.loop_seconds,
-            timed_loop_seconds=run.timed_loop_seconds,
-            step_seconds={names[k]: self.components[k].step_seconds for k in range(len(names))},
-            call_seconds={names[k]: self.components[k].call_seconds for k in range(len(names))},
+            time=into.record_time[:n_rows].copy(),
+            values=into.record[:n_rows, : len(layout.record_slots)].copy(),
+            steps=outcome.steps_done,
+            loop_seconds=c.loop_seconds,
+            timed_loop_seconds=run.call_timer.timed_loop_seconds,
+            step_seconds=dict(zip(names, self.step_seconds.tolist())),
+            call_seconds=dict(zip(names, self.call_seconds.tolist())),
         )
-        if run.failure:
-            result.status = "cancelled" if run.failure == 4 else "failed"
-            result.failure_time = run.failure_time
-            component = names[run.failed_component] if run.failure == 1 else None
-            signal = layout.slots[run.failed_signal] if run.failure in (2, 3) else None
-            detail = ""
-            if run.failure == 1:
-                detail = self.loaded.last_error(run.failed_component)
-            elif run.failure == 3:
-                k = layout.limit_slots.index(run.failed_signal)
-                detail = (f"[{layout.limit_low[k]:g}, {layout.limit_high[k]:g}] "
-                          f"(value {buffer[run.failed_signal]:.6g})")
-            result.reason = failure_reason(run.failure, component, signal, run.failure_time, detail)
+        result.status, result.reason = ending(outcome, self.loaded, buffer)
+        if outcome.failure:
+            result.failure_time = outcome.failure_time
         return result

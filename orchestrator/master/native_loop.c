@@ -1,10 +1,15 @@
-/* The compiled stepping loop of the co-simulation master.
+/* The compiled co-simulation master: one stepping algorithm and the observers around it.
  *
- * One call runs the whole experiment: for every communication step, each component (in Gauss-Seidel
- * order, or all from one snapshot for Jacobi) gets its inputs from the signal buffer, steps, and
- * writes its outputs back into the buffer, through the FMUs' own fmi2SetReal / fmi2DoStep /
- * fmi2GetReal function pointers. Recorded signals go into a preallocated array. The Python reference
- * master (reference.py) performs exactly the same arithmetic, so the two agree bit for bit.
+ * The algorithm exchanges signals (Gauss-Seidel: each component reads the outputs its predecessors
+ * in the order have just produced; Jacobi: all read the buffer as it was at the start of the step)
+ * and calls the FMUs' own fmi2SetReal / fmi2DoStep / fmi2GetReal through their function pointers.
+ * Recording, limits, the NaN probe, progress, call timing and the crash location are observers: each
+ * is a table of hooks that the execution and the algorithm call at fixed points of a run. The Python
+ * reference master (reference.py, observers.py) is the same algorithm with the same observers, so
+ * the two agree bit for bit.
+ *
+ * Every struct below is mirrored with ctypes in native.py. Change one, and bump LAYOUT_VERSION: the
+ * Python side checks the version and the size of each struct when it loads this library.
  *
  * Written by hand because no library runs a fixed-step FMI master loop in native code; it is small.
  */
@@ -16,7 +21,22 @@
 
 #define EXPORT __attribute__((visibility("default")))
 
-typedef int (*ProgressCallback)(long step, long n_steps);
+#define LAYOUT_VERSION 2
+
+/* Why a run ended early; the Python IntEnum `Failure` (result.py) is checked against these names. */
+typedef enum {
+    FAILURE_NONE,
+    FAILURE_FMU_ERROR,  /* an FMU call returned fmi2Discard or worse */
+    FAILURE_NOT_FINITE, /* a signal became NaN or infinite */
+    FAILURE_LIMIT_LEFT, /* a signal left its configured limits */
+    FAILURE_CANCELLED,  /* the progress callback asked to stop */
+    FAILURE_KINDS
+} Failure;
+
+static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "NOT_FINITE", "LIMIT_LEFT",
+                                                         "CANCELLED"};
+
+/* ---- what the stepping algorithm works on -------------------------------------------------------- */
 
 typedef struct {
     void *component;
@@ -31,13 +51,7 @@ typedef struct {
     int n_outputs;
     const fmi2ValueReference *output_vr;
     int output_offset;        /* outputs land in buffer[output_offset .. + n_outputs) */
-    double step_seconds;      /* time inside fmi2DoStep (estimated from the timed steps) */
-    double call_seconds;      /* time inside set + step + get (estimated from the timed steps) */
 } LoopComponent;
-
-/* The per-component times are measured on every TIMED_EVERY-th step and scaled to all steps: three
- * clock reads per component and step cost about 0.3 us of a 10 us step, and the steps are alike. */
-#define TIMED_EVERY 16
 
 typedef struct {
     int n_components;
@@ -46,38 +60,76 @@ typedef struct {
     int jacobi;
     int extrapolation;        /* 0 hold, 1 linear (mid-step value of the extrapolated line) */
     int accumulate_time;      /* 1: t += h each step (as fmpy's SSP master), 0: t = start + k h */
-    double start;
-    double step;
+    double start;             /* s */
+    double step;              /* s */
     long n_steps;
     int n_buffer;
     double *buffer;           /* current value of every exchanged or recorded output */
     double *at_step_start;    /* buffer at the start of the current step */
     double *at_previous_step; /* buffer at the start of the previous step */
-    int n_record;
-    const int *record_index;
-    int decimation;
-    double *record;           /* rows x n_record, row 0 = initial values */
-    double *record_time;      /* time of each recorded row */
-    int n_limits;
-    const int *limit_index;
-    const double *limit_low;
-    const double *limit_high;
-    ProgressCallback progress;
-    long progress_every;
-    double *where;            /* [component index, time] of the call under way: read after a crash */
-    /* results */
-    long steps_done;
-    long rows_written;
-    int failure;              /* 0 none, 1 FMU error, 2 NaN output, 3 limit left, 4 cancelled */
-    int failed_component;
-    int failed_signal;        /* buffer index for failures 2 and 3 */
-    int fmi_status;
-    double failure_time;
-    double loop_seconds;
-    double timed_loop_seconds; /* the timed steps' own duration, scaled like the component times */
-} LoopRun;
+} Stepping;
 
-enum { FAIL_NONE, FAIL_FMU, FAIL_NAN, FAIL_LIMIT, FAIL_CANCELLED };
+/* How a run ended; the observers that end a run write `failure` and `failed_signal`. */
+typedef struct {
+    long steps_done;
+    int failure;              /* a Failure */
+    int failed_component;     /* for FAILURE_FMU_ERROR */
+    int fmi_status;           /* for FAILURE_FMU_ERROR */
+    int failed_signal;        /* buffer index, for FAILURE_NOT_FINITE and FAILURE_LIMIT_LEFT */
+    double failure_time;      /* s */
+    double loop_seconds;      /* wall time of the whole loop */
+} Outcome;
+
+/* ---- the observer interface ---------------------------------------------------------------------- */
+
+/* Hooks an observer leaves NULL cost nothing. The call hooks bracket one component's set-step-get
+ * (and its fmi2DoStep inside), in the algorithm's order; step_complete sees every completed step,
+ * in table order, and ends the run by setting outcome->failure (an observer after the one that did
+ * sees the failure and may still act on it, as the recorder does). */
+typedef struct {
+    void *state;
+    void (*run_begins)(void *state, const Stepping *stepping, double t);
+    void (*step_begins)(void *state, long step);
+    void (*call_begins)(void *state, int component, double t);
+    void (*do_step_begins)(void *state, int component);
+    void (*do_step_ends)(void *state, int component);
+    void (*call_ends)(void *state, int component);
+    void (*step_complete)(void *state, const Stepping *stepping, Outcome *outcome, double t);
+    void (*run_ends)(void *state);
+} Observer;
+
+#define MAX_OBSERVERS 8
+
+typedef struct {
+    int n;
+    const Observer *of[MAX_OBSERVERS];
+} Subscribers;
+
+/* For each hook, the observers that implement it, so that a hook nobody uses is not even looped over. */
+typedef struct {
+    Subscribers run_begins, step_begins, call_begins, do_step_begins, do_step_ends, call_ends, step_complete,
+        run_ends;
+} Hooks;
+
+#define SUBSCRIBE(hooks, observer, hook) \
+    if ((observer)->hook) (hooks)->hook.of[(hooks)->hook.n++] = (observer)
+#define NOTIFY(hooks, hook, ...) \
+    for (int i_ = 0; i_ < (hooks)->hook.n; i_++) (hooks)->hook.of[i_]->hook((hooks)->hook.of[i_]->state, __VA_ARGS__)
+
+static void subscribe(Hooks *hooks, const Observer *observers, int n) {
+    memset(hooks, 0, sizeof *hooks);
+    for (int k = 0; k < n && k < MAX_OBSERVERS; k++) {
+        const Observer *o = &observers[k];
+        SUBSCRIBE(hooks, o, run_begins);
+        SUBSCRIBE(hooks, o, step_begins);
+        SUBSCRIBE(hooks, o, call_begins);
+        SUBSCRIBE(hooks, o, do_step_begins);
+        SUBSCRIBE(hooks, o, do_step_ends);
+        SUBSCRIBE(hooks, o, call_ends);
+        SUBSCRIBE(hooks, o, step_complete);
+        SUBSCRIBE(hooks, o, run_ends);
+    }
+}
 
 static double now(void) {
     struct timespec ts;
@@ -85,132 +137,321 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static void record_row(LoopRun *run, double t) {
-    double *row = run->record + run->rows_written * run->n_record;
-    run->record_time[run->rows_written] = t;
-    for (int k = 0; k < run->n_record; k++) row[k] = run->buffer[run->record_index[k]];
-    run->rows_written++;
-}
+/* ---- the stepping algorithm ---------------------------------------------------------------------- */
 
 /* Inputs of one component from `source` (the live buffer for Gauss-Seidel, the step-start snapshot
  * for Jacobi), linearly extrapolated where asked and the source has not stepped yet. */
-static void gather_inputs(const LoopRun *run, LoopComponent *c, const double *source, int have_history) {
+static void gather_inputs(const Stepping *s, LoopComponent *c, const double *source, int have_history) {
     for (int k = 0; k < c->n_inputs; k++) {
-        int s = c->input_source[k];
-        double v = source[s];
-        if (run->extrapolation && have_history && c->input_stale[k]) {
-            v = v + 0.5 * (v - run->at_previous_step[s]);
+        int slot = c->input_source[k];
+        double v = source[slot];
+        if (s->extrapolation && have_history && c->input_stale[k]) {
+            v = v + 0.5 * (v - s->at_previous_step[slot]);
         }
         c->input_values[k] = v;
     }
 }
 
-static int step_component(LoopRun *run, LoopComponent *c, double t, int timed) {
-    double t0 = timed ? now() : 0.0;
+static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int index, double t) {
+    LoopComponent *c = &s->components[index];
     fmi2Status status = fmi2OK;
+    NOTIFY(hooks, call_begins, index, t);
     if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
     if (status < fmi2Discard) {
-        double t1 = timed ? now() : 0.0;
-        status = c->do_step(c->component, t, run->step, fmi2True);
-        if (timed) c->step_seconds += now() - t1;
+        NOTIFY(hooks, do_step_begins, index);
+        status = c->do_step(c->component, t, s->step, fmi2True);
+        NOTIFY(hooks, do_step_ends, index);
     }
     if (status < fmi2Discard && c->n_outputs > 0) {
-        status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, run->buffer + c->output_offset);
+        status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, s->buffer + c->output_offset);
     }
-    if (timed) c->call_seconds += now() - t0;
-    return (int)status;
+    NOTIFY(hooks, call_ends, index);
+    return status;
 }
 
-/* The sums over the timed steps, scaled to all `steps` (attempted) steps. */
-static void scale_times(LoopRun *run, long steps, long timed_steps) {
-    double factor = timed_steps > 0 ? (double)steps / (double)timed_steps : 0.0;
-    run->timed_loop_seconds *= factor;
-    for (int k = 0; k < run->n_components; k++) {
-        run->components[k].step_seconds *= factor;
-        run->components[k].call_seconds *= factor;
+/* One communication step from t: every component in order. 0, with the FMU failure in `outcome`,
+ * when a call returned fmi2Discard or worse (a step not done ends a fixed-step run too). */
+static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, double t, Outcome *outcome) {
+    size_t bytes = (size_t)s->n_buffer * sizeof(double);
+    if (s->jacobi || s->extrapolation) { /* the snapshots only these read */
+        memcpy(s->at_previous_step, s->at_step_start, bytes);
+        memcpy(s->at_step_start, s->buffer, bytes);
     }
-}
-
-static int check_signals(LoopRun *run) {
-    double probe = 0.0; /* x * 0 is NaN exactly when x is NaN or infinite: one test per step, no branch per value */
-    for (int k = 0; k < run->n_buffer; k++) probe += run->buffer[k] * 0.0;
-    if (probe != 0.0) {
-        for (int k = 0; k < run->n_buffer; k++) {
-            if (isnan(run->buffer[k]) || isinf(run->buffer[k])) {
-                run->failed_signal = k;
-                return FAIL_NAN;
-            }
+    const double *source = s->jacobi ? s->at_step_start : s->buffer;
+    for (int k = 0; k < s->n_components; k++) {
+        int index = s->order[k];
+        gather_inputs(s, &s->components[index], source, step > 0);
+        fmi2Status status = call_component(s, hooks, index, t);
+        if (status >= fmi2Discard) {
+            outcome->failure = FAILURE_FMU_ERROR;
+            outcome->failed_component = index;
+            outcome->fmi_status = (int)status;
+            return 0;
         }
     }
-    for (int k = 0; k < run->n_limits; k++) {
-        double v = run->buffer[run->limit_index[k]];
-        if (v < run->limit_low[k] || v > run->limit_high[k]) {
-            run->failed_signal = run->limit_index[k];
-            return FAIL_LIMIT;
-        }
-    }
-    return FAIL_NONE;
+    return 1;
 }
 
-EXPORT int cosim_loop_run(LoopRun *run) {
+/* ---- the execution: the clock, the algorithm and the observers ----------------------------------- */
+
+static void execute(const Stepping *s, const Observer *observers, int n_observers, Outcome *outcome) {
     double loop_start = now();
-    size_t bytes = (size_t)run->n_buffer * sizeof(double);
-    double t = run->start;
-    long timed_steps = 0;
-    double timed_from = 0.0;
-    run->failure = FAIL_NONE;
-    run->timed_loop_seconds = 0.0;
-    run->steps_done = 0;
-    run->rows_written = 0;
-    record_row(run, t);
-    memcpy(run->at_step_start, run->buffer, bytes);
-    memcpy(run->at_previous_step, run->buffer, bytes);
-    for (long step = 0; step < run->n_steps; step++) {
-        if (!run->accumulate_time) t = run->start + (double)step * run->step;
-        if (run->jacobi || run->extrapolation) { /* the snapshots only these read */
-            memcpy(run->at_previous_step, run->at_step_start, bytes);
-            memcpy(run->at_step_start, run->buffer, bytes);
-        }
-        const double *source = run->jacobi ? run->at_step_start : run->buffer;
-        int timed = step % TIMED_EVERY == TIMED_EVERY - 1;  /* not the first step, often slower (cold caches) */
-        timed_steps += timed;
-        if (timed) timed_from = now();
-        for (int k = 0; k < run->n_components; k++) {
-            LoopComponent *c = &run->components[run->order[k]];
-            run->where[0] = (double)run->order[k];
-            run->where[1] = t;
-            gather_inputs(run, c, source, step > 0);
-            int status = step_component(run, c, t, timed);
-            if (status >= fmi2Discard) { /* a step not done (discard) ends a fixed-step run too */
-                run->failure = FAIL_FMU;
-                run->failed_component = run->order[k];
-                run->fmi_status = status;
-                run->failure_time = t;
-                scale_times(run, step + 1, timed_steps);
-                run->loop_seconds = now() - loop_start;
-                return run->failure;
-            }
-        }
-        if (run->accumulate_time) t += run->step;
-        else t = run->start + (double)(step + 1) * run->step;
-        run->steps_done = step + 1;
-        int failure = check_signals(run);
-        if ((step + 1) % run->decimation == 0 || failure) record_row(run, t);
-        if (timed) run->timed_loop_seconds += now() - timed_from;
-        if (failure) {
-            run->failure = failure;
-            run->failure_time = t;
+    Hooks hooks;
+    subscribe(&hooks, observers, n_observers);
+    size_t bytes = (size_t)s->n_buffer * sizeof(double);
+    double t = s->start;
+    memset(outcome, 0, sizeof *outcome);
+    memcpy(s->at_step_start, s->buffer, bytes);
+    memcpy(s->at_previous_step, s->buffer, bytes);
+    NOTIFY(&hooks, run_begins, s, t);
+    for (long step = 0; step < s->n_steps; step++) {
+        if (!s->accumulate_time) t = s->start + (double)step * s->step;
+        NOTIFY(&hooks, step_begins, step);
+        if (!algorithm_step(s, &hooks, step, t, outcome)) {
+            outcome->failure_time = t;
             break;
         }
-        if (run->progress && run->progress_every > 0 && (step + 1) % run->progress_every == 0) {
-            if (run->progress(step + 1, run->n_steps)) {
-                run->failure = FAIL_CANCELLED;
-                run->failure_time = t;
-                break;
-            }
+        if (s->accumulate_time) t += s->step;
+        else t = s->start + (double)(step + 1) * s->step;
+        outcome->steps_done = step + 1;
+        NOTIFY(&hooks, step_complete, s, outcome, t);
+        if (outcome->failure) {
+            outcome->failure_time = t;
+            break;
         }
     }
-    scale_times(run, run->steps_done, timed_steps);
-    run->loop_seconds = now() - loop_start;
-    return run->failure;
+    for (int i = 0; i < hooks.run_ends.n; i++) hooks.run_ends.of[i]->run_ends(hooks.run_ends.of[i]->state);
+    outcome->loop_seconds = now() - loop_start;
+}
+
+/* ---- observers ----------------------------------------------------------------------------------- */
+
+/* Crash location: [component index, time] of the FMU call under way, in memory a parent process
+ * reads after this one died inside an FMU. */
+typedef struct {
+    double *where;
+} CrashLocation;
+
+static void crash_location_call_begins(void *state, int component, double t) {
+    CrashLocation *c = state;
+    c->where[0] = (double)component;
+    c->where[1] = t;
+}
+
+/* Call timer: time inside each component's set + step + get and inside its fmi2DoStep, measured on
+ * every `every`-th step and scaled to all steps: three clock reads per component and step cost about
+ * 0.3 us of a 10 us step, and the steps are alike. Not the first step, often slower (cold caches). */
+typedef struct {
+    int every;
+    double *step_seconds;      /* per component, inside fmi2DoStep */
+    double *call_seconds;      /* per component, set + step + get */
+    double timed_loop_seconds; /* the timed steps' own duration, scaled like the component times */
+    int n_components;          /* from here on: working state */
+    long steps_begun;
+    long timed_steps;
+    int timing;                /* the current step is timed */
+    double step_started, call_started, do_step_started;
+} CallTimer;
+
+static void call_timer_run_begins(void *state, const Stepping *s, double t) {
+    (void)t;
+    CallTimer *c = state;
+    c->n_components = s->n_components;
+    for (int k = 0; k < s->n_components; k++) c->step_seconds[k] = c->call_seconds[k] = 0.0;
+    c->timed_loop_seconds = 0.0;
+    c->steps_begun = c->timed_steps = 0;
+}
+
+static void call_timer_step_begins(void *state, long step) {
+    CallTimer *c = state;
+    c->steps_begun++;
+    c->timing = step % c->every == c->every - 1;
+    if (c->timing) {
+        c->timed_steps++;
+        c->step_started = now();
+    }
+}
+
+static void call_timer_call_begins(void *state, int component, double t) {
+    (void)component, (void)t;
+    CallTimer *c = state;
+    if (c->timing) c->call_started = now();
+}
+
+static void call_timer_do_step_begins(void *state, int component) {
+    (void)component;
+    CallTimer *c = state;
+    if (c->timing) c->do_step_started = now();
+}
+
+static void call_timer_do_step_ends(void *state, int component) {
+    CallTimer *c = state;
+    if (c->timing) c->step_seconds[component] += now() - c->do_step_started;
+}
+
+static void call_timer_call_ends(void *state, int component) {
+    CallTimer *c = state;
+    if (c->timing) c->call_seconds[component] += now() - c->call_started;
+}
+
+static void call_timer_step_complete(void *state, const Stepping *s, Outcome *outcome, double t) {
+    (void)s, (void)outcome, (void)t;
+    CallTimer *c = state;
+    if (c->timing) c->timed_loop_seconds += now() - c->step_started;
+}
+
+/* The sums over the timed steps, scaled to all steps begun (a failed step counts). */
+static void call_timer_run_ends(void *state) {
+    CallTimer *c = state;
+    double factor = c->timed_steps > 0 ? (double)c->steps_begun / (double)c->timed_steps : 0.0;
+    c->timed_loop_seconds *= factor;
+    for (int k = 0; k < c->n_components; k++) {
+        c->step_seconds[k] *= factor;
+        c->call_seconds[k] *= factor;
+    }
+}
+
+/* NaN probe: ends the run when any buffered signal is NaN or infinite. */
+static void nan_probe_step_complete(void *state, const Stepping *s, Outcome *outcome, double t) {
+    (void)state, (void)t;
+    if (outcome->failure) return;
+    /* x * 0 is NaN exactly when x is NaN or infinite, and a sum of such terms is NaN exactly when one
+     * is: one test per step, no branch per value. Four sums, so that the additions do not wait on
+     * each other. */
+    double probe[4] = {0.0, 0.0, 0.0, 0.0};
+    int k = 0;
+    for (; k + 4 <= s->n_buffer; k += 4) {
+        for (int lane = 0; lane < 4; lane++) probe[lane] += s->buffer[k + lane] * 0.0;
+    }
+    for (; k < s->n_buffer; k++) probe[0] += s->buffer[k] * 0.0;
+    if (probe[0] + probe[1] + probe[2] + probe[3] == 0.0) return;
+    for (int slot = 0; slot < s->n_buffer; slot++) {
+        if (isnan(s->buffer[slot]) || isinf(s->buffer[slot])) {
+            outcome->failure = FAILURE_NOT_FINITE;
+            outcome->failed_signal = slot;
+            return;
+        }
+    }
+}
+
+/* Limit checker: ends the run when a limited signal leaves [low, high]. */
+typedef struct {
+    int n_limits;
+    const int *slot;
+    const double *low;
+    const double *high;
+} LimitChecker;
+
+static void limit_checker_step_complete(void *state, const Stepping *s, Outcome *outcome, double t) {
+    (void)t;
+    LimitChecker *c = state;
+    if (outcome->failure) return;
+    for (int k = 0; k < c->n_limits; k++) {
+        double v = s->buffer[c->slot[k]];
+        if (v < c->low[k] || v > c->high[k]) {
+            outcome->failure = FAILURE_LIMIT_LEFT;
+            outcome->failed_signal = c->slot[k];
+            return;
+        }
+    }
+}
+
+/* Progress: calls back every `every` steps; a callback that returns nonzero cancels the run. */
+typedef int (*ProgressCallback)(long step, long n_steps);
+
+typedef struct {
+    ProgressCallback callback;
+    long every;
+} Progress;
+
+static void progress_step_complete(void *state, const Stepping *s, Outcome *outcome, double t) {
+    (void)t;
+    Progress *p = state;
+    if (outcome->failure || !p->callback || p->every <= 0 || outcome->steps_done % p->every != 0) return;
+    if (p->callback(outcome->steps_done, s->n_steps)) outcome->failure = FAILURE_CANCELLED;
+}
+
+/* Recorder: the recorded signals at the start, every `decimation`-th step, and at the step that
+ * ended the run early (placed after the observers that end runs, it sees their verdict). */
+typedef struct {
+    int n_signals;
+    const int *slot;
+    int decimation;
+    double *rows;             /* rows x n_signals, row 0 = initial values */
+    double *time;             /* s, time of each row */
+    long rows_written;
+} Recorder;
+
+static void record_row(Recorder *r, const Stepping *s, double t) {
+    double *row = r->rows + r->rows_written * r->n_signals;
+    r->time[r->rows_written] = t;
+    for (int k = 0; k < r->n_signals; k++) row[k] = s->buffer[r->slot[k]];
+    r->rows_written++;
+}
+
+static void recorder_run_begins(void *state, const Stepping *s, double t) {
+    Recorder *r = state;
+    r->rows_written = 0;
+    record_row(r, s, t);
+}
+
+static void recorder_step_complete(void *state, const Stepping *s, Outcome *outcome, double t) {
+    Recorder *r = state;
+    if (outcome->steps_done % r->decimation == 0 || outcome->failure) record_row(r, s, t);
+}
+
+/* ---- the library's entry points ------------------------------------------------------------------ */
+
+typedef struct {
+    Stepping stepping;
+    CrashLocation crash_location;
+    CallTimer call_timer;
+    LimitChecker limit_checker;
+    Progress progress;
+    Recorder recorder;
+    Outcome outcome;
+} LoopRun;
+
+/* One whole run: the stepping algorithm with every observer, in this order (the call timer last, so
+ * that the timed span of a step holds the other observers' work too). */
+EXPORT int cosim_loop_run(LoopRun *run) {
+    const Observer observers[] = {
+        {.state = &run->crash_location, .call_begins = crash_location_call_begins},
+        {.state = NULL, .step_complete = nan_probe_step_complete},
+        {.state = &run->limit_checker, .step_complete = limit_checker_step_complete},
+        {.state = &run->progress, .step_complete = progress_step_complete},
+        {.state = &run->recorder, .run_begins = recorder_run_begins, .step_complete = recorder_step_complete},
+        {.state = &run->call_timer, .run_begins = call_timer_run_begins, .step_begins = call_timer_step_begins,
+         .call_begins = call_timer_call_begins, .do_step_begins = call_timer_do_step_begins,
+         .do_step_ends = call_timer_do_step_ends, .call_ends = call_timer_call_ends,
+         .step_complete = call_timer_step_complete, .run_ends = call_timer_run_ends},
+    };
+    execute(&run->stepping, observers, (int)(sizeof observers / sizeof observers[0]), &run->outcome);
+    return run->outcome.failure;
+}
+
+static const struct {
+    const char *name;
+    size_t size;
+} STRUCT_SIZES[] = {
+    {"LoopComponent", sizeof(LoopComponent)}, {"Stepping", sizeof(Stepping)},
+    {"CrashLocation", sizeof(CrashLocation)}, {"CallTimer", sizeof(CallTimer)},
+    {"LimitChecker", sizeof(LimitChecker)},   {"Progress", sizeof(Progress)},
+    {"Recorder", sizeof(Recorder)},           {"Outcome", sizeof(Outcome)},
+    {"LoopRun", sizeof(LoopRun)},
+};
+
+/* The handshake with the ctypes mirrors: the layout version, and each struct's size (0: unknown name). */
+EXPORT int cosim_layout_version(void) { return LAYOUT_VERSION; }
+
+EXPORT size_t cosim_struct_size(const char *name) {
+    for (size_t k = 0; k < sizeof STRUCT_SIZES / sizeof STRUCT_SIZES[0]; k++) {
+        if (strcmp(STRUCT_SIZES[k].name, name) == 0) return STRUCT_SIZES[k].size;
+    }
+    return 0;
+}
+
+/* The name of each Failure (NULL past the last), for the Python enum's check. */
+EXPORT const char *cosim_failure_name(int failure) {
+    return failure >= 0 && failure < FAILURE_KINDS ? FAILURE_NAMES[failure] : NULL;
 }

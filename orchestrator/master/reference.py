@@ -1,7 +1,7 @@
 """The plain Python master over fmpy: the reference the compiled loop is tested against.
 
-It performs the very same arithmetic, in the same order, as `native_loop.c`, one fmpy call at a
-time; it is slow (several microseconds per call) and exists to be obviously right.
+The same stepping algorithm and the same observers, in the same order, as `native_loop.c`, one fmpy
+call at a time; it is slow (several microseconds per call) and exists to be obviously right.
 """
 
 from __future__ import annotations
@@ -12,97 +12,127 @@ from typing import Callable
 import numpy as np
 
 from orchestrator.master.loaded import LoadedSystem, steps_of
-from orchestrator.master.result import RunResult, failure_reason
+from orchestrator.master.observers import (CallTimer, CrashLocation, Hooks, LimitChecker, NanProbe, Observer,
+                                           Progress, Recorder)
+from orchestrator.master.result import Failure, Outcome, RecordBuffers, RunResult, ending
+
+# The reference times every step: sampling saves nothing where each call costs microseconds.
+TIMED_EVERY = 1
+
+
+class SteppingAlgorithm:
+    """Gauss-Seidel or Jacobi exchange and the fmi2DoStep calls of one communication step
+    (`algorithm_step` in native_loop.c)."""
+
+    def __init__(self, loaded: LoadedSystem, buffer: np.ndarray, hooks: Hooks) -> None:
+        experiment = loaded.system.config.experiment
+        self.loaded, self.buffer, self.hooks = loaded, buffer, hooks
+        self.order = loaded.system.order
+        self.h = experiment.step
+        self.jacobi = experiment.master == "jacobi"
+        self.extrapolation = experiment.extrapolation
+        self.at_start, self.at_previous = buffer.copy(), buffer.copy()
+
+    def _inputs(self, k: int, source: np.ndarray, have_history: bool) -> list[float]:
+        component = self.loaded.layout.components[k]
+        values = []
+        for slot, stale in zip(component.input_sources, component.input_stale):
+            v = float(source[slot])
+            if self.extrapolation and have_history and stale:
+                v = v + 0.5 * (v - float(self.at_previous[slot]))
+            values.append(v)
+        return values
+
+    def _call(self, k: int, values: list[float], t: float) -> None:
+        component, slave, hooks = self.loaded.layout.components[k], self.loaded.slaves[k], self.hooks
+        for hook in hooks.call_begins:
+            hook(k, t)
+        try:
+            if values:
+                slave.setReal(component.input_vrs, values)
+            for hook in hooks.do_step_begins:
+                hook(k)
+            try:
+                slave.doStep(currentCommunicationPoint=t, communicationStepSize=self.h)
+            finally:
+                for hook in hooks.do_step_ends:
+                    hook(k)
+            if component.output_vrs:
+                out = slave.getReal(component.output_vrs)
+                self.buffer[component.output_offset:component.output_offset + len(out)] = out
+        finally:
+            for hook in hooks.call_ends:
+                hook(k)
+
+    def step(self, step: int, t: float, outcome: Outcome) -> bool:
+        """Every component from t (s) in order; False, with the FMU failure in `outcome`, when a call failed."""
+        if self.jacobi or self.extrapolation:  # the snapshots only these read
+            self.at_previous[:] = self.at_start
+            self.at_start[:] = self.buffer
+        source = self.at_start if self.jacobi else self.buffer
+        for k in self.order:
+            values = self._inputs(k, source, step > 0)
+            try:
+                self._call(k, values, t)
+            except Exception:  # fmpy raises on fmi2Discard and worse
+                outcome.failure, outcome.failed_component = Failure.FMU_ERROR, k
+                return False
+        return True
 
 
 def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[int, int], bool] | None = None,
-                  progress_every: int = 1000) -> RunResult:
+                  progress_every: int = 1000, into: RecordBuffers | None = None) -> RunResult:
     """Step an initialized system from `buffer` (its outputs at the start time) to the stop time;
-    `progress(step, total)` every `progress_every` steps, the run cancelled when it returns True."""
+    `progress(step, total)` every `progress_every` steps, the run cancelled when it returns True;
+    `into`: where to record (see `RecordBuffers`)."""
     system, layout = loaded.system, loaded.layout
     experiment = system.config.experiment
     n_steps, accumulate = steps_of(experiment)
     h, start = experiment.step, experiment.start
-    decimation = system.config.record.decimation
-    record_slots = layout.record_slots
-    rows = [buffer[record_slots].copy()]
-    times = [start]
-    at_start, at_previous = buffer.copy(), buffer.copy()
-    names = [c.name for c in system.components]
-    step_seconds = dict.fromkeys(names, 0.0)
-    call_seconds = dict.fromkeys(names, 0.0)
-    limits = list(zip(layout.limit_slots, layout.limit_low, layout.limit_high))
-    result = RunResult(columns=[s.name for s in system.recorded], time=np.empty(0), values=np.empty((0, 0)))
+    into = into or RecordBuffers.allocate(system)
+    timer = CallTimer(len(system.components), TIMED_EVERY)
+    recorder = Recorder(into, layout.record_slots, system.config.record.decimation)
+    observers: list[Observer] = [  # the order of cosim_loop_run in native_loop.c
+        CrashLocation(into.where),
+        NanProbe(),
+        LimitChecker(layout.limit_slots, layout.limit_low, layout.limit_high),
+        Progress(progress, progress_every, n_steps),
+        recorder,
+        timer,
+    ]
+    hooks = Hooks(observers)
+    algorithm = SteppingAlgorithm(loaded, buffer, hooks)
+    outcome = Outcome()
     t = start
     loop_start = clock.perf_counter()
+    for hook in hooks.run_begins:
+        hook(buffer, t)
     for step in range(n_steps):
         if not accumulate:
             t = start + float(step) * h
-        at_previous[:] = at_start
-        at_start[:] = buffer
-        source = at_start if experiment.master == "jacobi" else buffer
-        for k in system.order:
-            component = layout.components[k]
-            slave = loaded.slaves[k]
-            values = []
-            for slot, stale in zip(component.input_sources, component.input_stale):
-                v = float(source[slot])
-                if experiment.extrapolation and step > 0 and stale:
-                    v = v + 0.5 * (v - float(at_previous[slot]))
-                values.append(v)
-            t0 = clock.perf_counter()
-            try:
-                if values:
-                    slave.setReal(component.input_vrs, values)
-                t1 = clock.perf_counter()
-                slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                step_seconds[names[k]] += clock.perf_counter() - t1
-                if component.output_vrs:
-                    out = slave.getReal(component.output_vrs)
-                    buffer[component.output_offset:component.output_offset + len(out)] = out
-            except Exception:
-                call_seconds[names[k]] += clock.perf_counter() - t0
-                result.status = "failed"
-                result.failure_time = t
-                result.reason = failure_reason(1, names[k], None, t, loaded.last_error(k))
-                break
-            call_seconds[names[k]] += clock.perf_counter() - t0
-        if result.status != "ok":
+        for hook in hooks.step_begins:
+            hook(step)
+        if not algorithm.step(step, t, outcome):
+            outcome.failure_time = t
             break
         t = t + h if accumulate else start + float(step + 1) * h
-        result.steps = step + 1
-        failure = _check(buffer, limits)
-        if (step + 1) % decimation == 0 or failure:
-            rows.append(buffer[record_slots].copy())
-            times.append(t)
-        if not failure and progress and (step + 1) % progress_every == 0 and progress(step + 1, n_steps):
-            result.status, result.failure_time = "cancelled", t
-            result.reason = failure_reason(4, None, None, t)
-            if times[-1] != t:
-                rows.append(buffer[record_slots].copy())
-                times.append(t)
+        outcome.steps_done = step + 1
+        for hook in hooks.step_complete:
+            hook(buffer, outcome, t)
+        if outcome.failure:
+            outcome.failure_time = t
             break
-        if failure:
-            kind, slot = failure
-            detail = ""
-            if kind == 3:
-                low, high = next((lo, hi) for s, lo, hi in limits if s == slot)
-                detail = f"[{low:g}, {high:g}] (value {buffer[slot]:.6g})"
-            result.status, result.failure_time = "failed", t
-            result.reason = failure_reason(kind, None, layout.slots[slot], t, detail)
-            break
-    result.loop_seconds = clock.perf_counter() - loop_start
-    result.time = np.array(times)
-    result.values = np.array(rows).reshape(len(rows), len(record_slots))
-    result.step_seconds, result.call_seconds = step_seconds, call_seconds
+    for hook in hooks.run_ends:
+        hook()
+    loop_seconds = clock.perf_counter() - loop_start
+    names = [c.name for c in system.components]
+    rows = recorder.rows_written
+    result = RunResult(columns=[s.name for s in system.recorded], time=into.record_time[:rows].copy(),
+                       values=into.record[:rows, : len(layout.record_slots)].copy(), steps=outcome.steps_done,
+                       loop_seconds=loop_seconds, timed_loop_seconds=timer.timed_loop_seconds,
+                       step_seconds=dict(zip(names, timer.step_seconds)),
+                       call_seconds=dict(zip(names, timer.call_seconds)))
+    result.status, result.reason = ending(outcome, loaded, buffer)
+    if outcome.failure:
+        result.failure_time = outcome.failure_time
     return result
-
-
-def _check(buffer: np.ndarray, limits: list[tuple[int, float, float]]) -> tuple[int, int] | None:
-    finite = np.isfinite(buffer)
-    if not finite.all():
-        return 2, int(np.argmax(~finite))
-    for slot, low, high in limits:
-        if buffer[slot] < low or buffer[slot] > high:
-            return 3, slot
-    return None

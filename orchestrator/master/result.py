@@ -1,14 +1,17 @@
-"""The outcome of one co-simulation run: recorded signals, status and timings."""
+"""The outcome of one co-simulation run: recorded signals, status and timings; why a run ended early."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from orchestrator.master.loaded import LoadedSystem
 
 
 @dataclass
@@ -21,9 +24,9 @@ class RunResult:
     failure_time: float | None = None
     steps: int = 0
     loop_seconds: float = 0.0  # wall time of the stepping loop
-    # The compiled master times the FMU calls on a sample of the steps and scales the sums to all
-    # steps; this is the sampled steps' own duration scaled alike (what the call times are a share of).
-    # None: every step was timed (the reference master), the share is of loop_seconds.
+    # The call timer times the FMU calls on a sample of the steps (the compiled master; every step in
+    # the reference master) and scales the sums to all steps; this is the sampled steps' own duration
+    # scaled alike (what the call times are a share of). None: not measured, the share is of loop_seconds.
     timed_loop_seconds: float | None = None
     step_seconds: dict[str, float] = field(default_factory=dict)  # per component, inside fmi2DoStep
     call_seconds: dict[str, float] = field(default_factory=dict)  # per component, set + step + get
@@ -58,15 +61,37 @@ class RunResult:
         return 1.0 - inside / self.timed_seconds if self.timed_seconds > 0 else float("nan")
 
 
-def failure_reason(kind: int, component: str | None, signal: str | None, time: float, detail: str = "") -> str:
+class Failure(IntEnum):
+    """Why a run ended early: the enum `Failure` of native_loop.c, whose names and values are
+    checked against these when the compiled master loads."""
+
+    NONE = 0
+    FMU_ERROR = 1  # an FMU call returned fmi2Discard or worse
+    NOT_FINITE = 2  # a signal became NaN or infinite
+    LIMIT_LEFT = 3  # a signal left its configured limits
+    CANCELLED = 4  # the progress callback asked to stop
+
+
+@dataclass
+class Outcome:
+    """How a run ended, as both masters report it (the struct `Outcome` of native_loop.c)."""
+
+    steps_done: int = 0
+    failure: Failure = Failure.NONE
+    failed_component: int = -1  # for FMU_ERROR
+    failed_signal: int = -1  # buffer slot, for NOT_FINITE and LIMIT_LEFT
+    failure_time: float = float("nan")  # s
+
+
+def failure_reason(kind: Failure, component: str | None, signal: str | None, time: float, detail: str = "") -> str:
     """The one wording of a failure, used by both masters."""
-    if kind == 1:
+    if kind == Failure.FMU_ERROR:
         return f"{component} returned an error at t = {time:.6g} s: {detail}"
-    if kind == 2:
+    if kind == Failure.NOT_FINITE:
         return f"{signal} is not finite at t = {time:.6g} s (the simulation diverged)"
-    if kind == 3:
+    if kind == Failure.LIMIT_LEFT:
         return f"{signal} left its limits {detail} at t = {time:.6g} s"
-    if kind == 4:
+    if kind == Failure.CANCELLED:
         return f"cancelled at t = {time:.6g} s"
     return ""
 
@@ -102,3 +127,22 @@ class RecordBuffers:
     def size(cls, system) -> int:  # noqa: ANN001
         rows, columns = cls.shape(system)
         return rows * columns + rows + 2
+
+
+def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[str, str]:
+    """Status and reason of a run that ended with `outcome`, `buffer` holding the signals then."""
+    if outcome.failure == Failure.NONE:
+        return "ok", ""
+    layout = loaded.layout
+    component = signal = None
+    detail = ""
+    if outcome.failure == Failure.FMU_ERROR:
+        component = loaded.system.components[outcome.failed_component].name
+        detail = loaded.last_error(outcome.failed_component)
+    elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT):
+        signal = layout.slots[outcome.failed_signal]
+    if outcome.failure == Failure.LIMIT_LEFT:
+        k = layout.limit_slots.index(outcome.failed_signal)
+        detail = f"[{layout.limit_low[k]:g}, {layout.limit_high[k]:g}] (value {buffer[outcome.failed_signal]:.6g})"
+    status = "cancelled" if outcome.failure == Failure.CANCELLED else "failed"
+    return status, failure_reason(outcome.failure, component, signal, outcome.failure_time, detail)
