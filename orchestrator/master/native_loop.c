@@ -201,6 +201,7 @@ static void execute(const Stepping *s, const Observer *observers, int n_observer
     size_t bytes = (size_t)s->n_buffer * sizeof(double);
     double t = s->start;
     memset(outcome, 0, sizeof *outcome);
+    outcome->failed_component = outcome->failed_signal = -1;
     memcpy(s->at_step_start, s->buffer, bytes);
     memcpy(s->at_previous_step, s->buffer, bytes);
     NOTIFY(&hooks, run_begins, s, t);

@@ -16,10 +16,6 @@ import numpy as np
 
 from orchestrator.master.result import Failure, Outcome, RecordBuffers
 
-HOOKS = ("run_begins", "step_begins", "call_begins", "do_step_begins", "do_step_ends", "call_ends",
-         "step_complete", "run_ends")
-
-
 class Observer:
     """Hooks called at fixed points of a run; each does nothing unless overridden."""
 
@@ -52,9 +48,17 @@ class Hooks:
     """For each hook, the bound methods of the observers (in table order) that override it."""
 
     def __init__(self, observers: list[Observer]) -> None:
-        for hook in HOOKS:
-            setattr(self, hook, [getattr(o, hook) for o in observers
-                                 if getattr(type(o), hook) is not getattr(Observer, hook)])
+        def overriding(hook: str) -> list[Callable]:
+            return [getattr(o, hook) for o in observers if getattr(type(o), hook) is not getattr(Observer, hook)]
+
+        self.run_begins = overriding("run_begins")
+        self.step_begins = overriding("step_begins")
+        self.call_begins = overriding("call_begins")
+        self.do_step_begins = overriding("do_step_begins")
+        self.do_step_ends = overriding("do_step_ends")
+        self.call_ends = overriding("call_ends")
+        self.step_complete = overriding("step_complete")
+        self.run_ends = overriding("run_ends")
 
 
 class CrashLocation(Observer):
