@@ -91,7 +91,7 @@ def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  #
                 message = receiver.recv()
             except EOFError:  # the child died without a word
                 break
-        elif not process.is_alive():
+        elif not process.is_alive() and not receiver.poll(0):  # else it wrote just before it ended: read on
             break
         if interrupted() and not asked_to_stop:
             os.kill(process.pid, signal.SIGINT)

@@ -221,7 +221,9 @@ static void execute(const Stepping *s, const Observer *observers, int n_observer
             break;
         }
     }
-    for (int i = 0; i < hooks.run_ends.n; i++) hooks.run_ends.of[i]->run_ends(hooks.run_ends.of[i]->state);
+    for (int i = 0; i < hooks.run_ends.n; i++) { /* NOTIFY needs an argument after the state */
+        hooks.run_ends.of[i]->run_ends(hooks.run_ends.of[i]->state);
+    }
     outcome->loop_seconds = now() - loop_start;
 }
 
@@ -427,6 +429,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
          .do_step_ends = call_timer_do_step_ends, .call_ends = call_timer_call_ends,
          .step_complete = call_timer_step_complete, .run_ends = call_timer_run_ends},
     };
+    _Static_assert(sizeof observers / sizeof observers[0] <= MAX_OBSERVERS, "raise MAX_OBSERVERS");
     execute(&run->stepping, observers, (int)(sizeof observers / sizeof observers[0]), &run->outcome);
     return run->outcome.failure;
 }
