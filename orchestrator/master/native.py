@@ -1,7 +1,9 @@
 """The compiled master: `native_loop.c`, built once with the system C compiler and called with ctypes.
 
 Python prepares the tables (component handles, the FMUs' own fmi2SetReal / fmi2DoStep / fmi2GetReal
-function pointers, buffer slots) and makes one call that runs the whole experiment in C.
+function pointers, buffer slots, each observer's settings) and makes one call that runs the whole
+experiment in C. Every struct is mirrored here with ctypes; loading the library checks the mirrors
+against the library's own layout version and struct sizes, and `Failure` against its failure names.
 """
 
 from __future__ import annotations
@@ -13,9 +15,9 @@ from typing import Callable
 
 import numpy as np
 
+from orchestrator.errors import BuildError
 from orchestrator.fmu.native import load_helper
 from orchestrator.master.loaded import LoadedSystem, steps_of
-from orchestrator.errors import BuildError
 from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
@@ -128,7 +130,7 @@ class LoopRun(ctypes.Structure):
 
 
 MIRRORS = (LoopComponent, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
-# The call timer times every TIMED_EVERY-th step: three clock reads per component and step cost
+# The call timer times every TIMED_EVERY-th step: four clock reads per component and step cost
 # about 0.3 us of a 10 us step, and the steps are alike.
 TIMED_EVERY = 16
 

@@ -242,7 +242,7 @@ static void crash_location_call_begins(void *state, int component, double t) {
 }
 
 /* Call timer: time inside each component's set + step + get and inside its fmi2DoStep, measured on
- * every `every`-th step and scaled to all steps: three clock reads per component and step cost about
+ * every `every`-th step and scaled to all steps: four clock reads per component and step cost about
  * 0.3 us of a 10 us step, and the steps are alike. Not the first step, often slower (cold caches). */
 typedef struct {
     int every;
