@@ -117,10 +117,12 @@ def _startup_seconds(result: RunResult) -> float | None:
     return result.loop_started - started if started is not None and result.loop_started is not None else None
 
 
-def _import_in_background(metrics: bool) -> None:
+def _import_in_background(metrics: bool, started: list[threading.Thread]) -> None:
     """Import what the results need (pandas and pyarrow to write the series; scipy.signal for the
-    metrics; about 1.5 s together) in a thread while the FMUs run in their child process. A failed
-    import is left to the main thread, which meets it where the module is needed."""
+    metrics; about 1.5 s together) in a thread while the FMUs run in their child process; the
+    thread is appended to `started`, to be joined before the main thread imports anything (two
+    threads importing scipy at once can each see it half-initialized). A failed import is left to
+    the main thread, which meets it where the module is needed."""
     def work() -> None:
         try:
             import pandas  # noqa: F401
@@ -130,7 +132,9 @@ def _import_in_background(metrics: bool) -> None:
         except Exception:  # noqa: BLE001
             pass
 
-    threading.Thread(target=work, name="cosim-imports", daemon=True).start()
+    thread = threading.Thread(target=work, name="cosim-imports", daemon=True)
+    thread.start()
+    started.append(thread)
 
 
 def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
@@ -204,15 +208,18 @@ def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> t
     a failed run without a series."""
     started = time.perf_counter()
     bar = ProgressBar(sys.stderr, prepared.source.stem) if sys.stderr.isatty() else None
+    importing: list[threading.Thread] = []
     try:
         result = run_isolated(prepared.system, master,
                               progress=(lambda fraction: bar(int(1000 * fraction), 1000)) if bar else None,
                               interrupted=lambda: interrupt.requested,
-                              while_running=lambda: _import_in_background(prepared.config.metrics.enabled))
+                              while_running=lambda: _import_in_background(prepared.config.metrics.enabled, importing))
     except SimulationError as e:  # failed before the first step: no time series to keep
         result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
                            values=np.empty((0, len(prepared.system.recorded))), status="failed",
                            reason=str(e), failure_time=prepared.config.experiment.start)
+    for thread in importing:
+        thread.join()
     if bar:
         bar.close()
     return result, time.perf_counter() - started
