@@ -27,6 +27,7 @@ import yaml
 from orchestrator.cli import main
 from orchestrator.config.schema import read_run_config
 from orchestrator.config.vehicle import load_topology
+from orchestrator.errors import InputError
 from orchestrator.master import Simulator
 from orchestrator.optimize.archive import Archive, design_key
 from orchestrator.optimize.driver import BoundsProblem, load_state, replay
@@ -637,13 +638,12 @@ def test_two_generation_xt28_optimization_outputs(two_generations):
     assert list(front.columns[:6]) == ["k_front", "k_middle", "k_rear", "c_front", "c_middle", "c_rear"]
 
 
-def test_worker_that_cannot_load_the_problem(tmp_path, capsys):
-    """zdt1.yaml with a function that does not import: the workers refuse at start; exit 2 naming
-    it, and no result folder (the executor starts before anything is written)."""
+def test_a_function_that_does_not_import_is_refused_before_the_workers_start(tmp_path, capsys):
+    """zdt1.yaml with a function that does not import: the driver tries the function once before
+    starting any worker; exit 2 naming it, and no result folder."""
     out = tmp_path / "out"
     assert optimize(ZDT1, "--out", out, "--set", "function=orchestrator.optimize.test_problems:zdt9") == 2
     err = capsys.readouterr().err
-    assert "worker could not load the problem" in err
     assert "cannot import 'orchestrator.optimize.test_problems:zdt9'" in err
     assert not out.exists()
 
@@ -666,3 +666,17 @@ def test_a_machine_that_is_not_the_xt28_optimizes_from_a_config_alone(tmp_path, 
     assert all(100.0 < f < 0.2 * 47_000 for f in tire)
     front = pd.read_csv(out / "pareto.csv")
     assert list(front.columns[:4]) == ["k_front", "c_front", "a_wz", "tire_force_rms_sum"] and len(front) >= 1
+
+
+def test_a_worker_that_cannot_load_the_problem_stops_the_executor(tmp_path, monkeypatch, fmus):  # noqa: ARG001
+    """A bundle whose shipped FMU is damaged on the way: the worker refuses at start, and the
+    executor raises bad input naming the worker's reason (the FMU), with no worker left running."""
+    from orchestrator.optimize.bundle import pack
+
+    monkeypatch.setenv("COSIM_CACHE", str(tmp_path / "cache"))
+    config, _ = read_optimize_config(PASSIVE)
+    bundle = pack(config)
+    digest = next(d for d, content in bundle.files.items() if content[:2] == b"PK")  # an FMU (a zip)
+    bundle.files[digest] = b"not an FMU"
+    with pytest.raises(InputError, match="worker could not load the problem: .*\\.fmu"):
+        LocalExecutor(config, 1, bundle=bundle)
