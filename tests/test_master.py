@@ -1,5 +1,5 @@
 """The master's two halves: the compiled loop's structs and failure names against their Python
-mirrors (the handshake native.py makes when it loads the library), and the compiled and reference
+mirrors (the handshake compiled.py makes when it loads the library), and the compiled and reference
 masters ending a run the same way, row for row, whatever ends it."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 
 from orchestrator.errors import BuildError
 from orchestrator.master import Simulator
-from orchestrator.master.native import LAYOUT_VERSION, MIRRORS, check_layout, load_library
+from orchestrator.master.compiled import LAYOUT_VERSION, MIRRORS, check_layout, load_library
 from orchestrator.master.result import Failure
 from orchestrator.paths import configs_dir
 from orchestrator.study.run import prepare
@@ -60,7 +60,7 @@ def test_a_mirror_that_differs_from_its_c_struct_is_refused_with_a_clear_message
     class Recorder(ctypes.Structure):  # a mirror that lost a field
         _fields_ = [("n_signals", ctypes.c_int)]
 
-    with pytest.raises(BuildError, match="native_loop.c and its ctypes mirrors in native.py disagree: struct Recorder"):
+    with pytest.raises(BuildError, match="native_loop.c and its ctypes mirrors in compiled.py disagree: struct Recorder"):
         check_layout(load_library(), (Recorder,))
     with pytest.raises(BuildError, match="failures are .*'TIMEOUT'.* in C"):
         check_layout(FakeLibrary(failures=[f.name for f in Failure] + ["TIMEOUT"]))

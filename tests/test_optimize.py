@@ -29,7 +29,7 @@ from orchestrator.config.schema import read_run_config
 from orchestrator.config.vehicle import load_topology
 from orchestrator.errors import InputError
 from orchestrator.master import Simulator
-from orchestrator.optimize.archive import Archive, design_key
+from orchestrator.optimize.evaluation_archive import Archive, design_key
 from orchestrator.optimize.driver import BoundsProblem, load_state, replay
 from orchestrator.optimize.evaluation import evaluate_design, make_evaluator
 from orchestrator.optimize.executors import LocalExecutor
@@ -245,8 +245,8 @@ def test_resume_after_sigkill_loses_and_repeats_nothing(reference, tmp_path):
 def test_resume_of_a_different_problem_is_refused(reference, capsys):
     """`--resume` on a folder made with other base_overrides (experiment.stop 8 -> 7 s): exit 2, the
     message names the difference, and nothing in the folder changes (bytes and mtimes)."""
+    rows = archive_rows(reference / "evaluations.sqlite")  # first: reading a WAL database may make its -wal file
     before = snapshot(reference)
-    rows = archive_rows(reference / "evaluations.sqlite")
     capsys.readouterr()
     assert optimize(PASSIVE, "--out", reference, "--resume", "--set", "base_overrides=[experiment.stop=7.0]") == 2
     err = capsys.readouterr().err

@@ -12,7 +12,7 @@ import time
 from typing import Callable
 
 from orchestrator.master.loaded import LoadedSystem
-from orchestrator.master.native import NativeMaster
+from orchestrator.master.compiled import NativeMaster
 from orchestrator.master.reference import run_reference
 from orchestrator.master.result import RecordBuffers, RunResult
 from orchestrator.system import System

@@ -8,7 +8,7 @@
  * reference master (reference.py, observers.py) is the same algorithm with the same observers, so
  * the two agree bit for bit.
  *
- * Every struct below is mirrored with ctypes in native.py. Change one, and bump LAYOUT_VERSION: the
+ * Every struct below is mirrored with ctypes in compiled.py. Change one, and bump LAYOUT_VERSION: the
  * Python side checks the version and the size of each struct when it loads this library.
  *
  * Written by hand because no library runs a fixed-step FMI master loop in native code; it is small.

@@ -27,7 +27,7 @@ from pymoo.problems.static import StaticProblem
 from orchestrator.config.loader import dump_yaml, read_yaml_mapping
 from orchestrator.errors import InputError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
-from orchestrator.optimize.archive import Archive, design_key
+from orchestrator.optimize.evaluation_archive import Archive, design_key
 from orchestrator.optimize.bundle import BaseRun, pack
 from orchestrator.optimize.evaluation import FunctionEvaluator, build_base_system, check_design_targets
 from orchestrator.optimize.session import (Checkpoint, HypervolumeStall, MaxGenerations, Outputs, Progress, Session,

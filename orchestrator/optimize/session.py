@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, Protocol, TextIO
 
 from orchestrator.errors import InputError
-from orchestrator.optimize.archive import Archive, design_key
+from orchestrator.optimize.evaluation_archive import Archive, design_key
 from orchestrator.optimize.front import automatic_reference, feasible_front, hypervolume
 from orchestrator.optimize.outputs import write_outputs
 from orchestrator.optimize.spec import OptimizeConfig
