@@ -25,13 +25,68 @@ Origins = dict[tuple[str, ...], str]
 
 # libyaml's parser and emitter where PyYAML was built with it (about 10x faster than the pure-Python
 # ones, which would cost a run 0.3 s of start-up); the same safe tag set either way.
-_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+# libyaml composes nested collections by recursion on the C stack: some ten thousand levels crash
+# the process. A configuration nests a few levels; MAX_YAML_DEPTH bounds the text before it is
+# composed and the data after (an alias chain nests without brackets).
+MAX_YAML_DEPTH = 100
+# Fewer structure indicators than this cannot nest deep enough to matter; only a text with more is
+# scanned event by event (2 ms for configs/xt28.yaml, which has 343).
+_DEPTH_SCAN_THRESHOLD = 5_000
+
+
+class YamlInputError(yaml.YAMLError):
+    """A YAML text the loader refuses although it parses: a duplicate key, or nesting too deep.
+    `line` is 1-based."""
+
+    def __init__(self, problem: str, line: int) -> None:
+        super().__init__(f"line {line}: {problem}")
+        self.problem, self.line = problem, line
+
+
+class _StrictLoader(_SAFE_LOADER):  # type: ignore[misc, valid-type]
+    """The safe loader, refusing a key written twice in one mapping (YAML says keys are unique;
+    PyYAML would keep the last silently). Keys merged in with `<<` may still be overridden."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        first_line: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=deep)  # cached: the base class reuses it
+            line = key_node.start_mark.line + 1
+            try:
+                if key in first_line:
+                    raise YamlInputError(f"duplicate key '{key}' (first written at line {first_line[key]}); "
+                                         "a key may appear once in a mapping", line)
+                first_line[key] = line
+            except TypeError:  # an unhashable key: the base class names it
+                continue
+        return super().construct_mapping(node, deep=deep)
 
 
 def load_yaml(text: str) -> Any:
-    """`yaml.safe_load`, with libyaml where available."""
-    return yaml.load(text, Loader=_YAML_LOADER)  # noqa: S506 (a safe loader)
+    """`yaml.safe_load`, with libyaml where available; YamlInputError for a duplicate key or
+    collections nested more than MAX_YAML_DEPTH deep."""
+    if sum(text.count(c) for c in "[{-?") > _DEPTH_SCAN_THRESHOLD:
+        _refuse_deep_nesting(text)
+    return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a safe loader)
+
+
+def _refuse_deep_nesting(text: str) -> None:
+    """YamlInputError when collections in `text` nest deeper than MAX_YAML_DEPTH (read from the
+    parser's events, which libyaml produces without recursion)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=_SAFE_LOADER):
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                raise YamlInputError(f"collections nested more than {MAX_YAML_DEPTH} deep; a "
+                                     "configuration nests a few levels", event.start_mark.line + 1)
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
 
 
 def dump_yaml(data: Any) -> str:
@@ -89,6 +144,8 @@ def yaml_mapping(text: str, name: str) -> dict[str, Any]:
     where it came from in errors."""
     try:
         data = load_yaml(text)
+    except YamlInputError as e:
+        raise InputError(f"{name}:{e.line}: {e.problem}") from None
     except yaml.YAMLError as e:
         raise InputError(f"{name}: not valid YAML: {e}") from None
     bound_size(data, name)
@@ -100,20 +157,24 @@ def yaml_mapping(text: str, name: str) -> dict[str, Any]:
 
 
 def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
-    """InputError when `data`, with every YAML alias expanded, holds more than `limit` nodes (the walk
-    stops at the limit, so a bomb costs no more than that)."""
-    count, stack = 0, [data]
+    """InputError when `data`, with every YAML alias expanded, holds more than `limit` nodes, or
+    nests more than MAX_YAML_DEPTH deep (the walk stops at the limit, so a bomb costs no more than
+    that, and the recursive copies and merges that follow stay within Python's stack)."""
+    count, stack = 0, [(data, 0)]
     while stack:
-        node = stack.pop()
+        node, depth = stack.pop()
         count += 1
         if count > limit:
             raise InputError(f"{name}: expands to more than {limit:,} values (YAML aliases repeated "
                              "inside each other?); a configuration is far smaller")
+        if depth > MAX_YAML_DEPTH:
+            raise InputError(f"{name}: values nested more than {MAX_YAML_DEPTH} deep (YAML aliases "
+                             "inside each other?); a configuration nests a few levels")
         if isinstance(node, dict):
-            stack.extend(node.keys())
-            stack.extend(node.values())
+            stack.extend((child, depth + 1) for child in node.keys())
+            stack.extend((child, depth + 1) for child in node.values())
         elif isinstance(node, list):
-            stack.extend(node)
+            stack.extend((child, depth + 1) for child in node)
 
 
 def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
@@ -228,6 +289,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise InputError(f"--set {text}: empty key in '{key}'")
     try:
         value = load_yaml(raw) if raw.strip() else ""
+    except YamlInputError as e:
+        raise InputError(f"--set {key}: {e.problem}") from None
     except yaml.YAMLError:
         value = raw
     bound_size(value, f"--set {key}")
