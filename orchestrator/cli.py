@@ -33,11 +33,11 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from orchestrator.fmu.archive import refuse_unless_regular_file
     from orchestrator.fmu.validate import validate
 
-    missing = [path for path in args.fmus if not Path(path).is_file()]
-    if missing:
-        raise InputError(f"{missing[0]}: FMU file not found" + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+    for path in args.fmus:
+        refuse_unless_regular_file(Path(path), "FMU file")
     failed = 0
     for path in args.fmus:
         problems = validate(Path(path))

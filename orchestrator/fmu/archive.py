@@ -9,21 +9,23 @@ from __future__ import annotations
 
 import atexit
 import os
-import re
 import shutil
 import stat
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path, PurePosixPath
 
-from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
 
 from orchestrator.errors import InputError
 from orchestrator.folders import process_alive
 from orchestrator.fmu.binaries import platform_folder, shared_library_suffix
+from orchestrator.fmu.description import read_description
+
+_ENCRYPTED = 0x1  # general-purpose bit 0 of a zip member: encrypted
 
 
 def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:
@@ -36,6 +38,22 @@ def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:
     mode = info.external_attr >> 16
     if stat.S_ISLNK(mode):
         raise InputError(f"{fmu}: archive member '{name}' is a symbolic link; refusing to unpack")
+    if info.flag_bits & _ENCRYPTED:
+        raise InputError(f"{fmu}: archive member '{name}' is encrypted; cosim unpacks only archives "
+                         "without a password")
+
+
+def refuse_unless_regular_file(path: Path, what: str, missing_hint: str = "") -> None:
+    """InputError unless `path` is a regular file (or a link to one): a folder, a named pipe or a
+    device is named as such. `what` is 'FMU file' or 'SSP file'; `missing_hint` follows 'not found'."""
+    if path.is_symlink() and not path.exists():
+        raise InputError(f"{path}: a symbolic link to nothing (or a loop of links), not an {what}")
+    if not path.exists():
+        raise InputError(f"{path}: {what} not found{missing_hint}")
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not an {what} (a zip archive)")
+    if not path.is_file():
+        raise InputError(f"{path}: not a regular file (a device or a named pipe), not an {what}")
 
 
 def max_unpacked_bytes() -> int:
@@ -60,21 +78,10 @@ def safe_extract(fmu: Path, destination: Path) -> None:
                 raise InputError(f"{fmu}: unpacks to {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB "
                                  "allowed (set COSIM_MAX_UNPACKED_BYTES to allow more); refusing to unpack")
             zf.extractall(destination)
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError) as e:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError, zlib.error) as e:
         raise InputError(f"{fmu}: not an FMU (not a valid zip archive) ({e})") from None
     except OSError as e:
         raise InputError(f"{fmu}: cannot unpack ({e.strerror or e})") from None
-
-
-def _declared_fmi_version(xml: Path) -> str | None:
-    """The fmiVersion attribute of a model description, read from its start without parsing it."""
-    try:
-        with open(xml, "rb") as f:
-            head = f.read(65536).decode("utf-8", "replace")
-    except OSError:
-        return None
-    match = re.search(r"<fmiModelDescription\b[^>]*?\bfmiVersion\s*=\s*[\"']([^\"']*)[\"']", head)
-    return match.group(1) if match else None
 
 
 @dataclass
@@ -86,14 +93,7 @@ class UnpackedFmu:
 
     @cached_property
     def description(self) -> ModelDescription:
-        version = _declared_fmi_version(self.directory / "modelDescription.xml")
-        if version is not None and version != "2.0":
-            raise InputError(f"{self.path}: an FMI {version} FMU (fmiVersion=\"{version}\"); cosim runs FMI 2.0 "
-                             "co-simulation FMUs (export it as FMI 2.0)")
-        try:
-            return read_model_description(str(self.directory))
-        except Exception as e:  # fmpy raises plain exceptions for a broken XML
-            raise InputError(f"{self.path}: unreadable modelDescription.xml: {e}") from None
+        return read_description(self.directory, self.path)
 
     @cached_property
     def variables(self) -> dict:
@@ -163,9 +163,8 @@ def remove_orphans() -> None:
 
 def unpack(fmu: Path) -> UnpackedFmu:
     """The unpacked FMU (unpacked once per process; the folder is removed at exit)."""
+    refuse_unless_regular_file(Path(fmu), "FMU file", " (run 'cosim build' to build the project's FMUs)")
     fmu = Path(fmu).resolve()
-    if not fmu.is_file():
-        raise InputError(f"{fmu}: FMU file not found (run 'cosim build' to build the project's FMUs)")
     directory = extract_once(fmu, f"{fmu.stem}-")
     if directory not in _unpacked:
         unpacked = UnpackedFmu(fmu, directory)

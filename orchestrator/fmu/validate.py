@@ -1,19 +1,19 @@
-"""Check that an FMU is valid and runs: fmpy's schema and model-structure validation, then a real
-load with fmpy's FMU2Slave (which catches a missing exported symbol that the XML check cannot),
-instantiate, initialize, ten steps, terminate."""
+"""Check that an FMU is valid and runs: unpacked by the same safe unpacker `cosim run` uses (an
+archive it refuses is bad input, exit 2), its model description read and checked as for a run,
+fmpy's schema and model-structure validation, then a real load with fmpy's FMU2Slave (which catches
+a missing exported symbol that the XML check cannot), instantiate, initialize, ten steps, terminate."""
 
 from __future__ import annotations
 
 import math
-import shutil
-import tempfile
 import zipfile
 from pathlib import Path
 
-from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu as fmpy_validate_fmu
 
+from orchestrator.errors import InputError
+from orchestrator.fmu.archive import UnpackedFmu, extract_once
 from orchestrator.fmu.callbacks import MessageLog
 
 VALIDATION_STEPS = 10
@@ -21,28 +21,38 @@ VALIDATION_STEP_SIZE = 1e-3
 
 
 def validate(path: Path) -> list[str]:
-    """Every problem found in the FMU at `path`, each naming the FMU (and variable where it can)."""
+    """Every problem found in the FMU at `path`, each naming the FMU (and variable where it can).
+    An archive the unpacker refuses (absolute or '..' members, links, encrypted, too large) raises
+    InputError, as for `cosim run`; the unpacked files are removed at exit."""
     name = path.name
     if not path.is_file():
         return [f"{name}: file not found ({path})"]
     if not zipfile.is_zipfile(path):
         return [f"{name}: not an FMU (not a zip archive)"]
-    problems = [f"{name}: {p}" for p in fmpy_validate_fmu(str(path))]
+    fmu = UnpackedFmu(path.resolve(), extract_once(path.resolve(), f"validate-{path.stem}-"))
+    try:
+        fmu.description  # noqa: B018 (read and checked as for a run)
+    except InputError as e:
+        return [str(e)]
+    problems = [f"{name}: {p}" for p in fmpy_validate_fmu(str(fmu.directory))]
     if problems:
         return problems
-    return [f"{name}: {p}" for p in _run_ten_steps(path)]
+    return [f"{name}: {p}" for p in _run_ten_steps(fmu)]
 
 
-def _run_ten_steps(path: Path) -> list[str]:
-    description = read_model_description(str(path))
+def _run_ten_steps(fmu: UnpackedFmu) -> list[str]:
+    description = fmu.description
     if description.coSimulation is None:
         return ["offers no Co-Simulation interface"]
-    unzip_dir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="cosim-validate-"))
+    try:
+        fmu.check_platform()
+    except InputError as e:
+        return [str(e)]
     log = MessageLog()
     slave = None
     instantiated = False
     try:
-        slave = FMU2Slave(guid=description.guid, unzipDirectory=unzip_dir,
+        slave = FMU2Slave(guid=description.guid, unzipDirectory=str(fmu.directory),
                           modelIdentifier=description.coSimulation.modelIdentifier,
                           instanceName="validate")
         slave.instantiate(callbacks=log.callbacks, loggingOn=bool(description.coSimulation.needsExecutionTool))
@@ -66,7 +76,6 @@ def _run_ten_steps(path: Path) -> list[str]:
                 slave.freeInstance()
             else:
                 slave.freeLibrary()
-        shutil.rmtree(unzip_dir, ignore_errors=True)
 
 
 def _check_outputs(slave: FMU2Slave, description, when: str) -> list[str]:  # noqa: ANN001

@@ -20,6 +20,7 @@ from typing import Any
 from orchestrator.config.loader import LoadedConfig, apply_override
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError
+from orchestrator.fmu.archive import refuse_unless_regular_file
 from orchestrator.ssp.convert import description_of, run_config_data
 from orchestrator.ssp.model import SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS
 from orchestrator.ssp.read import read_package
@@ -55,9 +56,8 @@ def _origins(data: dict[str, Any], origin: str) -> dict[tuple[str, ...], str]:
 
 def read_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
     """Read an SSP as a run configuration; `overrides` are `--set KEY=VALUE` as for a YAML file."""
+    refuse_unless_regular_file(Path(path), "SSP file")
     path = Path(path).resolve()
-    if not path.is_file():
-        raise InputError(f"{path}: SSP file not found")
     try:
         data = run_config_data(read_package(path))
     except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check foresaw
