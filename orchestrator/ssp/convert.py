@@ -19,7 +19,7 @@ from typing import Any
 from xml.etree import ElementTree as ET
 
 from orchestrator.config.schema import RunConfig
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, did_you_mean
 from orchestrator.ssp.model import (
     Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
     System, SystemStructureDescription, Unit,
@@ -29,6 +29,8 @@ from orchestrator.system import System as BuiltSystem
 
 COSIM_NS = "https://github.com/forestry-cosim/ssp-annotation/1"
 ANNOTATION_TYPE = "org.forestry-cosim.experiment"
+ANNOTATION_FORMAT = 1  # the layout of the annotation's JSON this module writes and reads
+_ANNOTATION_KEYS = ("format", "description", "seed", "seeded_components", "experiment", "record", "metrics")
 SSV_MEMBER = "resources/parameters.ssv"
 DEFAULT_STEP = 1e-3  # s, when the SSD says nothing about the communication step
 
@@ -116,7 +118,7 @@ def _experiment_annotation(config: RunConfig, system: BuiltSystem) -> Annotation
               if config.seed is not None and "seed" in c.parameters
               and "seed" not in config.components[c.name].parameters]
     payload = {
-        "format": 1,
+        "format": ANNOTATION_FORMAT,
         "description": config.description,
         "seed": config.seed,
         "seeded_components": seeded,
@@ -200,14 +202,29 @@ def _our_annotation(package: Package) -> dict | None:
             data = json.loads(payload.text if payload is not None else "")
         except (TypeError, ValueError) as e:
             raise InputError(f"{where}: not valid JSON: {e}") from None
+        except RecursionError:
+            raise InputError(f"{where}: JSON nested too deeply to read; the annotation nests a few "
+                             "levels") from None
         if not isinstance(data, dict):
             raise InputError(f"{where}: expected a JSON object")
+        if data.get("format") != ANNOTATION_FORMAT:
+            raise InputError(f"{where}: format {data.get('format')!r} is not supported; this cosim reads "
+                             f"format {ANNOTATION_FORMAT}")
+        for key in data:
+            if key not in _ANNOTATION_KEYS:
+                raise InputError(f"{where}: unknown key '{key}'{did_you_mean(key, _ANNOTATION_KEYS)}; "
+                                 f"expected {', '.join(_ANNOTATION_KEYS)}")
         for key in ("experiment", "record", "metrics"):
             if not isinstance(data.get(key, {}), dict):
                 raise InputError(f"{where}: '{key}' is {data[key]!r}; expected an object")
         seeded = data.get("seeded_components", [])
         if not isinstance(seeded, list) or not all(isinstance(name, str) for name in seeded):
             raise InputError(f"{where}: 'seeded_components' is {seeded!r}; expected a list of component names")
+        names = [component.name for component in package.ssd.system.elements]
+        for name in seeded:
+            if name not in names:
+                raise InputError(f"{where}: seeded_components: '{name}' is not a component of the "
+                                 f"system{did_you_mean(name, names)}; components: {', '.join(names)}")
         return data
     return None
 

@@ -23,6 +23,7 @@ from orchestrator.ssp.model import (
 )
 
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+SUPPORTED_SSD_VERSIONS = ("1.0",)  # the SSP standard versions whose SSD this reader knows
 
 
 @dataclass
@@ -241,19 +242,64 @@ def _connections(ssp: Path, system: ET.Element, names: list[str]) -> list[Connec
                 raise InputError(f"{ssp}: {where}: no {side}Connector")
             ends.append((element, connector))
         arrow = f"{'.'.join(ends[0])} -> {'.'.join(ends[1])}"
-        transformation = connection.find(_q(SSC_NS, "LinearTransformation"))
-        if transformation is None:
-            transformation = connection.find(_q(SSD_NS, "LinearTransformation"))
-        if transformation is not None and (
-                _attribute_number(ssp, f"{where}: LinearTransformation", transformation, "factor", 1.0) != 1.0
-                or _attribute_number(ssp, f"{where}: LinearTransformation", transformation, "offset", 0.0) != 0.0):
-            raise InputError(f"{ssp}: {where}: {arrow}: linear transformations are not supported")
-        for other in ("BooleanMappingTransformation", "IntegerMappingTransformation",
-                      "EnumerationMappingTransformation"):
-            if connection.find(_q(SSC_NS, other)) is not None:
-                raise InputError(f"{ssp}: {where}: {arrow}: {other} is not supported")
+        for child in connection:
+            tag = _local_name(child)
+            if tag in _CONNECTION_DECORATIONS:
+                continue
+            if tag == "LinearTransformation":
+                if (_attribute_number(ssp, f"{where}: LinearTransformation", child, "factor", 1.0) != 1.0
+                        or _attribute_number(ssp, f"{where}: LinearTransformation", child, "offset", 0.0) != 0.0):
+                    raise InputError(f"{ssp}: {where}: {arrow}: linear transformations are not supported")
+                continue
+            raise InputError(f"{ssp}: {where}: {arrow}: <{_prefixed(child)}> is not supported (cosim passes a "
+                             "connection's value unchanged; supported inside ssd:Connection: "
+                             f"{', '.join(_CONNECTION_DECORATIONS)} and a LinearTransformation with factor 1 "
+                             "and offset 0)")
         connections.append(Connection(*ends[0], *ends[1]))
     return connections
+
+
+# Children of ssd:Connection that do not change the value passed (drawing and tool data).
+_CONNECTION_DECORATIONS = ("ConnectionGeometry", "Annotations")
+_PREFIXES = {SSD_NS: "ssd", SSC_NS: "ssc", SSV_NS: "ssv"}
+
+
+def _local_name(element: ET.Element) -> str:
+    return str(element.tag).rsplit("}", 1)[-1]
+
+
+def _prefixed(element: ET.Element) -> str:
+    """'ssc:UnitConversion' for an element of the SSP namespaces, else '{namespace}Name'."""
+    namespace = str(element.tag)[1:].split("}", 1)[0] if str(element.tag).startswith("{") else ""
+    prefix = _PREFIXES.get(namespace)
+    return f"{prefix}:{_local_name(element)}" if prefix else str(element.tag)
+
+
+def _check_units(ssp: Path, ssd: SystemStructureDescription) -> None:
+    """Each connector's unit is one the SSD defines, and the two ends of a connection have the same
+    unit (cosim converts nothing; a connection between different units would need it)."""
+    defined = {unit.name: unit for unit in ssd.units}
+    units: dict[tuple[str, str], str | None] = {}
+    for component in ssd.system.elements:
+        for connector in component.connectors:
+            if connector.unit is not None and connector.unit not in defined:
+                raise InputError(
+                    f"{ssp}: {SSD_MEMBER}: Component '{component.name}' Connector '{connector.name}': unit "
+                    f"\"{connector.unit}\" is not defined in ssd:Units (or not as numbers)"
+                    f"{did_you_mean(connector.unit, defined)}; defined: {', '.join(defined) or 'none'}")
+            units[(component.name, connector.name)] = connector.unit
+    for k, connection in enumerate(ssd.system.connections):
+        start = units.get((connection.start_element, connection.start_connector))
+        end = units.get((connection.end_element, connection.end_connector))
+        if start is not None and end is not None and _in_base_units(defined[start]) != _in_base_units(defined[end]):
+            raise InputError(
+                f"{ssp}: {SSD_MEMBER}: Connection {k}: {connection.start_element}.{connection.start_connector} "
+                f"[{start}] -> {connection.end_element}.{connection.end_connector} [{end}]: the units differ; "
+                "unit conversion is not supported (connect connectors of the same unit)")
+
+
+def _in_base_units(unit: Unit) -> tuple:
+    return tuple(sorted(unit.exponents.items())), unit.factor, unit.offset
 
 
 def _default_experiment(ssp: Path, root: ET.Element) -> DefaultExperiment | None:
@@ -305,6 +351,12 @@ def read_package(path: Path) -> Package:
     if root.tag != _q(SSD_NS, "SystemStructureDescription"):
         raise InputError(f"{path}: {SSD_MEMBER}: the root element is {root.tag}, expected "
                          f"ssd:SystemStructureDescription ({SSD_NS})")
+    version = root.get("version")
+    if version not in SUPPORTED_SSD_VERSIONS:
+        raise InputError(f"{path}: {SSD_MEMBER}: ssd:SystemStructureDescription version=\"{version}\" is not "
+                         f"supported; cosim reads SSP {', '.join(SUPPORTED_SSD_VERSIONS)}" if version is not None else
+                         f"{path}: {SSD_MEMBER}: ssd:SystemStructureDescription has no version attribute; "
+                         "expected version=\"1.0\"")
     element = root.find(_q(SSD_NS, "System"))
     if element is None:
         raise InputError(f"{path}: {SSD_MEMBER}: no ssd:System")
@@ -319,4 +371,5 @@ def read_package(path: Path) -> Package:
         root.get("name", ""), system, root.get("version", ""), root.get("generationTool"),
         units=_units(root), default_experiment=_default_experiment(path, root), annotations=_annotations(root),
         master_step_size=_master_step_size(root))
+    _check_units(path, ssd)
     return Package(path, directory, ssd)
