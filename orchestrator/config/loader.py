@@ -22,6 +22,7 @@ import yaml
 from orchestrator.errors import InputError, did_you_mean
 
 Origins = dict[tuple[str, ...], str]
+Locations = dict[tuple[str, ...], tuple[str, ...]]
 
 # libyaml's parser and emitter where PyYAML was built with it (about 10x faster than the pure-Python
 # ones, which would cost a run 0.3 s of start-up); the same safe tag set either way.
@@ -96,11 +97,14 @@ def dump_yaml(data: Any) -> str:
 
 @dataclass
 class LoadedConfig:
-    """The merged configuration as plain data, plus the origin of every key path."""
+    """The merged configuration as plain data, plus the origin of every key path. `locations` maps a
+    key path of the merged data to the key path in the file that wrote it where the two differ: an
+    item appended to `connections` by an including file keeps its index in that file."""
 
     data: dict[str, Any]
     path: Path
     origins: Origins = field(default_factory=dict)
+    locations: Locations = field(default_factory=dict)
 
     def origin(self, key_path: tuple[str, ...]) -> str:
         """The file (or '--set') that wrote `key_path` or its nearest written parent."""
@@ -108,6 +112,17 @@ class LoadedConfig:
             if key_path[:n] in self.origins:
                 return self.origins[key_path[:n]]
         return str(self.path)
+
+    def key_in_file(self, key_path: tuple[str, ...]) -> tuple[str, ...]:
+        """`key_path` as the file that wrote it spells it (its own list index)."""
+        for n in range(len(key_path), 0, -1):
+            if key_path[:n] in self.locations:
+                return self.locations[key_path[:n]] + key_path[n:]
+        return key_path
+
+    def where(self, key_path: tuple[str, ...]) -> str:
+        """'FILE: key.path' naming the file that wrote `key_path` and the key as written there."""
+        return f"{self.origin(key_path)}: {'.'.join(self.key_in_file(key_path))}"
 
 
 # A configuration is a few kB; these bounds stop a device, a huge file or a YAML alias bomb (a few
@@ -208,35 +223,46 @@ def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
 _APPENDED_LISTS = ("connections",)
 
 
-def _merge(target: dict, source: dict, written_by: str | Origins, origins: Origins,
-           prefix: tuple[str, ...] = (), source_prefix: tuple[str, ...] = ()) -> None:
-    """Merge `source` into `target`, recording in `origins` where each merged leaf came from:
-    `written_by` is the file that wrote `source`, or the origins of an included file's own merge
-    (keyed by `source`'s key paths, which `source_prefix` reaches)."""
+def _merge(target: dict, source: dict, written_by: str | tuple[Origins, Locations], origins: Origins,
+           locations: Locations, prefix: tuple[str, ...] = (), source_prefix: tuple[str, ...] = ()) -> None:
+    """Merge `source` into `target`, recording in `origins` where each merged leaf came from, and in
+    `locations` the key path it had there where that differs: `written_by` is the file that wrote
+    `source`, or the origins and locations of an included file's own merge (keyed by `source`'s key
+    paths, which `source_prefix` reaches)."""
     for key, value in source.items():
         key_path, source_path = prefix + (str(key),), source_prefix + (str(key),)
         if isinstance(value, dict) and isinstance(target.get(key), dict):
-            _merge(target[key], value, written_by, origins, key_path, source_path)
+            _merge(target[key], value, written_by, origins, locations, key_path, source_path)
         elif not prefix and key in _APPENDED_LISTS and isinstance(value, list) and isinstance(target.get(key), list):
             start = len(target[key])
             target[key] = target[key] + copy.deepcopy(value)
             for k, item in enumerate(value):
-                _copy_origins(item, written_by, origins, key_path + (str(start + k),), source_path + (str(k),))
+                _copy_origins(item, written_by, origins, locations, key_path + (str(start + k),),
+                              source_path + (str(k),))
         else:
             target[key] = copy.deepcopy(value)
-            for existing in [p for p in origins if p[: len(key_path)] == key_path]:
-                del origins[existing]
-            _copy_origins(value, written_by, origins, key_path, source_path)
+            for written in (origins, locations):
+                for existing in [p for p in written if p[: len(key_path)] == key_path]:
+                    del written[existing]
+            _copy_origins(value, written_by, origins, locations, key_path, source_path)
 
 
-def _copy_origins(value: Any, written_by: str | Origins, origins: Origins, key_path: tuple[str, ...],
-                  source_path: tuple[str, ...]) -> None:
+def _copy_origins(value: Any, written_by: str | tuple[Origins, Locations], origins: Origins,
+                  locations: Locations, key_path: tuple[str, ...], source_path: tuple[str, ...]) -> None:
     if isinstance(written_by, str):
         _record(value, written_by, origins, key_path)
+        if key_path != source_path:
+            locations[key_path] = source_path
         return
-    for path, origin in written_by.items():
+    included_origins, included_locations = written_by
+    for path, origin in included_origins.items():
         if path[: len(source_path)] == source_path:
             origins[key_path + path[len(source_path):]] = origin
+    for path, location in included_locations.items():
+        if path[: len(source_path)] == source_path:
+            locations[key_path + path[len(source_path):]] = location
+    if key_path != source_path and source_path not in included_locations:
+        locations[key_path] = source_path
 
 
 def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]) -> None:
@@ -249,8 +275,9 @@ def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]
             _record(child, origin, origins, key_path + (str(index),))
 
 
-def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Origins]:
-    """The file merged with its includes, and the origin of every key path of the result."""
+def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Origins, Locations]:
+    """The file merged with its includes, the origin of every key path of the result, and the key
+    paths that differ in the files that wrote them."""
     try:
         path = path.resolve()
     except (OSError, RuntimeError) as e:  # a symbolic-link loop
@@ -269,11 +296,15 @@ def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Ori
     _absolutize_paths(data, path.parent)
     merged: dict[str, Any] = {}
     origins: Origins = {}
+    locations: Locations = {}
     for include in includes:
-        included, included_origins = _load_file(path.parent / include, stack + (path,))
-        _merge(merged, included, included_origins, origins)
-    _merge(merged, data, str(path), origins)
-    return merged, origins
+        target = path.parent / include
+        if not target.exists() and not target.is_symlink():
+            raise InputError(f"{path}: include: '{include}': configuration file not found ({target.resolve()})")
+        included, included_origins, included_locations = _load_file(target, stack + (path,))
+        _merge(merged, included, (included_origins, included_locations), origins, locations)
+    _merge(merged, data, str(path), origins, locations)
+    return merged, origins, locations
 
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)$")
@@ -320,14 +351,16 @@ def apply_override(config: LoadedConfig, text: str) -> None:
     if not isinstance(node, dict):
         raise InputError(f"--set {text}: '{'.'.join(keys[:-1])}' is not a mapping")
     node[last] = value
+    for existing in [p for p in config.locations if p[: len(keys)] == tuple(keys)]:
+        del config.locations[existing]
     _record(value, "--set", config.origins, tuple(keys))
 
 
 def load_config(path: Path | str, overrides: list[str] | None = None) -> LoadedConfig:
     """Read `path` with its includes, then apply the `--set` overrides in order."""
     path = Path(path)
-    data, origins = _load_file(path, ())
-    config = LoadedConfig(data, path.resolve(), origins)
+    data, origins, locations = _load_file(path, ())
+    config = LoadedConfig(data, path.resolve(), origins, locations)
     for override in overrides or []:
         apply_override(config, override)
     return config

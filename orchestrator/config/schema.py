@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
-from orchestrator.config.validation import Strict, error_origin, validated
+from orchestrator.config.validation import Strict, error_origin, key_in_file, validated
 from orchestrator.config.vehicle import Topology
 
 ParameterValue = float | int | bool | str
@@ -169,7 +169,8 @@ class RunConfig(Strict):
 
 def parse_run_config(loaded: LoadedConfig) -> RunConfig:
     """Validate the merged data; one clear InputError (exit 2) for the first problem."""
-    return validated(RunConfig, loaded.data, lambda error: error_origin(loaded, error))
+    return validated(RunConfig, loaded.data, lambda error: error_origin(loaded, error),
+                     lambda loc: key_in_file(loaded, loc))
 
 
 def read_run_config(path: str, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:

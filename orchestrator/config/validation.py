@@ -76,12 +76,18 @@ def model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
 _UNION_TAGS = ("float", "int", "bool", "str")
 
 
-def explain(error: dict, model: type[BaseModel], where: str | None = None) -> str:
-    """`KEY.PATH: message` for one pydantic error dict of a `model.model_validate` call. `where`
-    replaces the dotted path (a caller may name a table row instead of its index)."""
+def key_loc(error: dict) -> tuple:
+    """The key path of a pydantic error (without the union member pydantic names after it)."""
     loc = tuple(error["loc"])
     if loc and loc[-1] in _UNION_TAGS:  # pydantic names the member of a union it tried: not a key
         loc = loc[:-1]
+    return loc
+
+
+def explain(error: dict, model: type[BaseModel], where: str | None = None) -> str:
+    """`KEY.PATH: message` for one pydantic error dict of a `model.model_validate` call. `where`
+    replaces the dotted path (a caller may name a table row instead of its index)."""
+    loc = key_loc(error)
     where = where or ".".join(str(p) for p in loc) or "top level"
     kind = error["type"]
     if kind == "extra_forbidden":
@@ -105,16 +111,25 @@ def validated(model: type[Model], data: dict[str, Any], origin: str | Callable[[
     except ValidationError as e:
         error = e.errors()[0]
         named = origin(error) if callable(origin) else origin
-        raise InputError(f"{named}: {explain(error, model, where(error['loc']) if where else None)}") from None
+        raise InputError(f"{named}: {explain(error, model, where(key_loc(error)) if where else None)}") from None
 
 
 def error_origin(loaded: LoadedConfig, error: dict) -> str:
     """The file (or `--set`) to name for an error in a merged config: the one that wrote the key; for a
-    check across keys (a value_error), the main file if it wrote any of them, and `--set` if one did."""
+    check across keys (a value_error), the main file if it wrote any of them, and `--set` if one did;
+    for a missing key, the main file (where the user adds it), unless it is missing from a list item,
+    which the file that wrote the item must complete."""
     loc = tuple(str(p) for p in error["loc"])
+    if error["type"] == "missing" and not any(isinstance(p, int) for p in error["loc"][:-1]):
+        return str(loaded.path)
     if error["type"] == "value_error":
         written = {o for p, o in loaded.origins.items() if p[: len(loc)] == loc}
         named = [o for o in (str(loaded.path), "--set") if o in written]
         if named:
             return " with ".join(named)
     return loaded.origin(loc)
+
+
+def key_in_file(loaded: LoadedConfig, loc: tuple) -> str:
+    """The dotted key of a pydantic error location as the file that wrote it spells it."""
+    return ".".join(loaded.key_in_file(tuple(str(p) for p in loc))) or "top level"

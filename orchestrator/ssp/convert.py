@@ -210,13 +210,13 @@ def _our_annotation(package: Package) -> dict | None:
         if data.get("format") != ANNOTATION_FORMAT:
             raise InputError(f"{where}: format {data.get('format')!r} is not supported; this cosim reads "
                              f"format {ANNOTATION_FORMAT}")
+        for key in ("experiment", "record", "metrics"):
+            if not isinstance(data.get(key, {}), dict):
+                raise InputError(f"{where}: '{key}' is {data[key]!r}; expected an object")
         for key in data:
             if key not in _ANNOTATION_KEYS:
                 raise InputError(f"{where}: unknown key '{key}'{did_you_mean(key, _ANNOTATION_KEYS)}; "
                                  f"expected {', '.join(_ANNOTATION_KEYS)}")
-        for key in ("experiment", "record", "metrics"):
-            if not isinstance(data.get(key, {}), dict):
-                raise InputError(f"{where}: '{key}' is {data[key]!r}; expected an object")
         seeded = data.get("seeded_components", [])
         if not isinstance(seeded, list) or not all(isinstance(name, str) for name in seeded):
             raise InputError(f"{where}: 'seeded_components' is {seeded!r}; expected a list of component names")

@@ -74,7 +74,23 @@ def read_bindings(bindings: dict[str, dict[str, str | None]], components: dict[s
             if source == (target_component, target_parameter):
                 raise InputError(f"{here}: binds {source_text} to itself")
             result[(target_component, target_parameter)] = source
+    for target in result:
+        _refuse_cycle(result, target, where)
     return result
+
+
+def _refuse_cycle(bindings: dict[Key, Key], target: Key, where: Callable[[str, str], str]) -> None:
+    """InputError naming the file and key of every binding in a cycle through `target`."""
+    seen = [target]
+    key = target
+    while key in bindings:
+        key = bindings[key]
+        if key in seen:
+            cycle = seen[seen.index(key):] + [key]
+            chain = " -> ".join(f"{c}.{p}" for c, p in cycle)
+            links = "; ".join(dict.fromkeys(where(*link) for link in cycle[:-1]))
+            raise InputError(f"{where(*cycle[0])}: bindings: cycle {chain} (written at {links})")
+        seen.append(key)
 
 
 def root_source(bindings: dict[Key, Key], target: Key) -> Key:

@@ -63,7 +63,7 @@ class System:
 
 
 def _origin(loaded: LoadedConfig, *keys: str) -> str:
-    return f"{loaded.origin(tuple(keys))}: {'.'.join(keys)}"
+    return loaded.where(tuple(keys))
 
 
 def _check_parameter(component: Component, name: str, value: Any, where: str) -> Any:
