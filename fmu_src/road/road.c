@@ -406,6 +406,23 @@ typedef struct CsvReader {
     char buf[CSV_MAX_LINE];
 } CsvReader;
 
+/* A UTF-8 byte-order mark (spreadsheets write one) is skipped; UTF-16 and UTF-32, whose every
+ * character holds a NUL byte, are named. */
+static int csv_skip_byte_order_mark(CsvReader *r, char *err, size_t err_len)
+{
+    unsigned char head[4] = {0};
+    size_t got = fread(head, 1, sizeof head, r->file);
+    long skip = 0;
+    if (got >= 3 && head[0] == 0xEF && head[1] == 0xBB && head[2] == 0xBF)
+        skip = 3;
+    else if (got >= 2 && ((head[0] == 0xFF && head[1] == 0xFE) || (head[0] == 0xFE && head[1] == 0xFF)))
+        return fail(err, err_len, "%s: UTF-16 or UTF-32 text (a byte-order mark %02X %02X); expected a "
+                    "UTF-8 or ASCII text (CSV) file", r->path, head[0], head[1]);
+    if (fseek(r->file, skip, SEEK_SET))
+        return fail(err, err_len, "%s: cannot read it from the start: %s", r->path, strerror(errno));
+    return 0;
+}
+
 static int csv_open(CsvReader *r, const char *path, char *err, size_t err_len)
 {
     memset(r, 0, sizeof *r);
@@ -413,6 +430,11 @@ static int csv_open(CsvReader *r, const char *path, char *err, size_t err_len)
     if (!path || !path[0]) return fail(err, err_len, "no file name given");
     r->file = fopen(path, "r");
     if (!r->file) return fail(err, err_len, "cannot open '%s': %s", path, strerror(errno));
+    if (csv_skip_byte_order_mark(r, err, err_len)) {
+        fclose(r->file);
+        r->file = NULL;
+        return -1;
+    }
     return 0;
 }
 
@@ -516,10 +538,21 @@ static int csv_number(const CsvReader *r, int col, const char *name, double *out
     return 0;
 }
 
-static int csv_positive(const CsvReader *r, int col, const char *name, double *out, char *err,
-                        size_t err_len)
+/* Parse column `col` as a finite number of magnitude at most `bound` (m): ROAD_MAX_HEIGHT for a
+ * height, ROAD_MAX_LENGTH for a position or length. */
+static int csv_length(const CsvReader *r, int col, const char *name, double bound, double *out, char *err,
+                      size_t err_len)
 {
     if (csv_number(r, col, name, out, err, err_len)) return -1;
+    if (fabs(*out) <= bound) return 0;
+    return fail(err, err_len, "%s:%d: column '%s': bad value '%s', expected a magnitude of at most %g m",
+                r->path, r->line, name, r->fields[col], bound);
+}
+
+static int csv_positive(const CsvReader *r, int col, const char *name, double bound, double *out, char *err,
+                        size_t err_len)
+{
+    if (csv_length(r, col, name, bound, out, err, err_len)) return -1;
     if (*out > 0.0) return 0;
     return fail(err, err_len, "%s:%d: column '%s': bad value '%s', expected a number > 0 (m)",
                 r->path, r->line, name, r->fields[col]);
@@ -620,10 +653,10 @@ static int parse_shape(const CsvReader *r, Obstacle *ob, char *err, size_t err_l
 static int parse_obstacle(const CsvReader *r, Obstacle *ob, char *err, size_t err_len)
 {
     if (csv_expect_columns(r, 5, TRACK_HEADER, err, err_len)) return -1;
-    if (csv_number(r, 0, "position", &ob->start, err, err_len)) return -1;
+    if (csv_length(r, 0, "position", ROAD_MAX_LENGTH, &ob->start, err, err_len)) return -1;
     if (parse_side(r, ob, err, err_len)) return -1;
-    if (csv_positive(r, 2, "height", &ob->height, err, err_len)) return -1;
-    if (csv_positive(r, 3, "length", &ob->length, err, err_len)) return -1;
+    if (csv_positive(r, 2, "height", ROAD_MAX_HEIGHT, &ob->height, err, err_len)) return -1;
+    if (csv_positive(r, 3, "length", ROAD_MAX_LENGTH, &ob->length, err, err_len)) return -1;
     return parse_shape(r, ob, err, err_len);
 }
 
@@ -690,12 +723,12 @@ static int parse_sample(const CsvReader *r, int form, const Samples *s, double v
 {
     const char *header = form == 1 ? "x,z_left,z_right" : "x,z";
     if (csv_expect_columns(r, form == 1 ? 3 : 2, header, err, err_len)) return -1;
-    if (csv_number(r, 0, "x", &v[0], err, err_len)) return -1;
+    if (csv_length(r, 0, "x", ROAD_MAX_LENGTH, &v[0], err, err_len)) return -1;
     if (form == 1) {
-        if (csv_number(r, 1, "z_left", &v[1], err, err_len)) return -1;
-        if (csv_number(r, 2, "z_right", &v[2], err, err_len)) return -1;
+        if (csv_length(r, 1, "z_left", ROAD_MAX_HEIGHT, &v[1], err, err_len)) return -1;
+        if (csv_length(r, 2, "z_right", ROAD_MAX_HEIGHT, &v[2], err, err_len)) return -1;
     } else {
-        if (csv_number(r, 1, "z", &v[1], err, err_len)) return -1;
+        if (csv_length(r, 1, "z", ROAD_MAX_HEIGHT, &v[1], err, err_len)) return -1;
         v[2] = v[1];
     }
     if (s->count > 0 && !(v[0] > s->x[s->count - 1]))

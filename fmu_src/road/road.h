@@ -86,6 +86,12 @@ uint64_t road_splitmix64(uint64_t *state);
  * A length of 0 leaves the profile as it is. Lets a machine that starts in equilibrium on flat
  * ground roll onto a random profile instead of appearing on it. */
 void road_fade_in(RoadProfile *p, double start, double length);
+/* The largest magnitudes a CSV file may give, m: a height (|z|, an obstacle's height) above any
+ * terrain on Earth, and a position or length (x, an obstacle's position and length) of 1000 km.
+ * Larger values are not a road: they would overflow the tire's and body's arithmetic to NaN. */
+#define ROAD_MAX_HEIGHT 1e4
+#define ROAD_MAX_LENGTH 1e6
+
 int road_fill_track_csv(RoadProfile *p, const char *path, char *err, size_t err_len);
 int road_fill_profile_csv(RoadProfile *p, const char *path, char *err, size_t err_len);
 
