@@ -13,7 +13,7 @@ import uuid
 from xml.sax.saxutils import quoteattr
 
 from orchestrator import __version__
-from orchestrator.fmu.model_table import ModelTable, Variable
+from orchestrator.fmu.model_table import ModelTable, Variable, allowed_note
 
 LOG_CATEGORIES = ("logEvents", "logStatusError")
 
@@ -112,7 +112,7 @@ def model_description_xml(table: ModelTable, source_files: list[str]) -> str:
             attrs.append(f'initial="{initial}"')
         description = v.description
         if v.allowed:
-            description += f" (one of: {', '.join(v.allowed)})"
+            description += allowed_note(v.allowed)
         if description:
             attrs.append(f"description={quoteattr(description)}")
         lines.append(f"    <!-- {k} --><ScalarVariable {' '.join(attrs)}>")

@@ -7,6 +7,7 @@ file, the variable and the allowed values named.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,19 @@ from orchestrator.config.vehicle import is_reference, load_topology, resolve_ref
 from orchestrator.errors import InputError, did_you_mean
 
 TYPES = ("Real", "Integer", "Boolean", "String")
+_ALLOWED_NOTE = re.compile(r" ?\(one of: ([^()]+)\)$")
+
+
+def allowed_note(allowed: list[str]) -> str:
+    """The end of a String variable's description in the model description XML naming the values the
+    FMU accepts, ' (one of: a, b)' (FMI 2.0 has no element for them); `allowed_in` reads it back."""
+    return f" (one of: {', '.join(allowed)})"
+
+
+def allowed_in(description: str | None) -> list[str] | None:
+    """The values a String variable's description says the FMU accepts (see `allowed_note`), or None."""
+    match = _ALLOWED_NOTE.search(description or "")
+    return [value.strip() for value in match.group(1).split(",")] if match else None
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local")
 VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 

@@ -13,6 +13,7 @@ from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.schema import Connection, RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import UnpackedFmu, unpack
+from orchestrator.fmu.model_table import allowed_in
 from orchestrator.system.bindings import Key, bound_values, read_bindings
 
 
@@ -91,6 +92,10 @@ def _check_parameter(component: Component, name: str, value: Any, where: str) ->
             raise InputError(f"{where}: {value!r} is not text (String parameter)")
         if "\0" in value:
             raise InputError(f"{where}: {value!r} holds a NUL character")
+        allowed = allowed_in(variable.description)
+        if allowed is not None and value not in allowed:
+            raise InputError(f"{where}: '{value}' is not one of {', '.join(allowed)}{did_you_mean(value, allowed)} "
+                             f"(String parameter of {component.fmu.path.name})")
         if value and os.path.exists(value) and not os.path.isfile(value):  # an FMU would block on a FIFO
             raise InputError(f"{where}: '{value}' is not a regular file (a folder, a device or a pipe); "
                              "expected a data file")
