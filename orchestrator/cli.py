@@ -138,6 +138,8 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
+        if getattr(args, "out", None) is not None and not args.out.strip():
+            raise InputError(f"--out {args.out!r}: empty; give a folder (or leave --out out for the default)")
         return args.func(args)
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)

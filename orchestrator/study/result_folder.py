@@ -3,8 +3,12 @@
 Files go to a hidden staging sibling (`.NAME.staging-PID`) that is renamed into place when the run
 ends. A folder cosim wrote carries a marker (`.cosim-result`) listing its files; `--force` replaces
 only such a folder, and only while it holds nothing else. The staging folder doubles as the lock:
-while a live process stages NAME, a second run into NAME is refused. Staging folders of processes
-that no longer exist (a killed run) are removed when the next run into the same folder starts.
+its file `.cosim-staging` is flock-ed by the run that stages NAME (the kernel releases it when that
+run ends, however it ends, so a reused process id fools nothing), and a second run into NAME is
+refused while it is held (a staging folder without the file is held while the process its name
+gives lives, unless that is init or started after the folder was made). The lock file also lists the files the run writes; a staging folder whose
+lock nobody holds (a killed run) is removed by the next run into the same folder if it holds only
+those files, and left alone, with a warning, if it holds anything else.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import fcntl
 import json
 import os
 import shutil
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterator
@@ -23,6 +28,61 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.folders import process_alive, refuse_unusable_folder
 
 MARKER = ".cosim-result"
+STAGING_LOCK = ".cosim-staging"  # in a staging folder: flock-ed by its run; the run's pid, then its files
+
+
+# The files `cosim run` writes into a result folder: what a staging folder without a lock file
+# (one cosim did not finish creating, or an older cosim's) may hold and still be removed.
+RESULT_FILE_NAMES = ("timeseries.parquet", "metrics.json", "config.yaml", "run.json")
+
+
+def _started_after(pid: int, moment: float) -> bool:
+    """Whether process `pid` started after `moment` (epoch s), so it cannot have made something
+    then (its id was reused); False when the start time is unknown."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK") > moment + 1.0
+    except (OSError, ValueError, IndexError, StopIteration):
+        return False
+
+
+def _staging_held(staging: Path, pid: int) -> bool:
+    """Whether a running cosim stages into `staging`: it holds the folder's lock. A folder without a
+    lock file counts as held while process `pid` (from its name) lives, is not init, and started
+    before the folder last changed."""
+    try:
+        fd = os.open(staging / STAGING_LOCK, os.O_RDONLY | os.O_NOFOLLOW)
+    except FileNotFoundError:
+        try:
+            changed = staging.stat().st_ctime
+        except OSError:
+            return False
+        return pid > 1 and process_alive(pid) and not _started_after(pid, changed)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        return False
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def _staging_leftovers(staging: Path) -> list[str]:
+    """Entries of an abandoned staging folder that its run did not write (its lock file lists what
+    it wrote; cosim writes only plain files there)."""
+    listed = {STAGING_LOCK, MARKER}
+    try:
+        listed |= set((staging / STAGING_LOCK).read_text().split("\n")[1:])
+    except FileNotFoundError:
+        listed |= set(RESULT_FILE_NAMES)
+    except (OSError, UnicodeDecodeError):
+        pass
+    return sorted(p.name for p in staging.iterdir()
+                  if p.name not in listed or p.is_symlink() or not p.is_file())
 
 
 @contextmanager
@@ -76,6 +136,7 @@ class ResultFolder:
         self.staging: Path | None = None
         self.published: Path | None = None
         self.created: Path | None = None  # the outermost parent folder __enter__ had to make
+        self._lock_fd = -1  # the staging folder's flock-ed STAGING_LOCK while the run stages
         cwd = Path.cwd().resolve()
         if self.path.exists() and (self.path.resolve() == cwd or self.path.resolve() in cwd.parents):
             raise InputError(f"--out {self.given}: is the working folder or holds it; choose a folder of its own")
@@ -114,19 +175,46 @@ class ResultFolder:
             parent.mkdir(parents=True, exist_ok=True)
             with _locked(parent):
                 for staging, pid in self._stagings():
-                    if pid != os.getpid() and process_alive(pid):
+                    if _staging_held(staging, pid):
                         raise InputError(f"--out {self.given}: another cosim run (process {pid}) is writing "
                                          "this folder; wait for it or choose another folder")
-                    shutil.rmtree(staging, ignore_errors=True)  # left by a run that was killed
+                    self._remove_abandoned(staging)
                 self.staging = parent / f".{self.path.name}.staging-{os.getpid()}"
                 self.staging.mkdir()
+                self._lock_fd = os.open(self.staging / STAGING_LOCK, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+                fcntl.flock(self._lock_fd, fcntl.LOCK_EX)
+                os.write(self._lock_fd, f"{os.getpid()}\n".encode())
         except OSError as e:
-            self._remove_created()
+            self._abandon()
             raise InputError(f"--out {self.given}: cannot write there ({e.filename}: {e.strerror})") from None
         except InputError:
-            self._remove_created()
+            self._abandon()
             raise
         return self
+
+    def _abandon(self) -> None:
+        """Remove this run's staging folder and the parent folders it made, and release the lock."""
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
+        self._release()
+        self._remove_created()
+
+    def _remove_abandoned(self, staging: Path) -> None:
+        """Remove the staging folder of a run that ended without publishing it, unless it holds
+        something that run did not write: that is the user's, and stays (with a warning)."""
+        if not staging.is_dir() or staging.is_symlink():
+            return
+        leftovers = _staging_leftovers(staging)
+        if leftovers:
+            print(f"warning: --out {self.given}: left {staging} alone: it holds files cosim did not write "
+                  f"({', '.join(leftovers[:5])})", file=sys.stderr)
+            return
+        shutil.rmtree(staging, ignore_errors=True)
+
+    def _release(self) -> None:
+        if self._lock_fd >= 0:
+            os.close(self._lock_fd)
+            self._lock_fd = -1
 
     def _remove_created(self) -> None:
         """Remove the (empty) parent folders __enter__ made, so a refused run leaves nothing behind."""
@@ -148,13 +236,14 @@ class ResultFolder:
         assert self.staging is not None
         free = shutil.disk_usage(self.staging).free
         if free < needed:
-            shutil.rmtree(self.staging, ignore_errors=True)
-            self._remove_created()
+            self._abandon()
             raise InputError(f"--out {self.given}: {free / 2**20:.0f} MiB free there, and the run may write up to "
                              f"{needed / 2**20:.0f} MiB; free some space or choose another place")
 
     def file(self, name: str) -> Path:
+        """The staging path of result file `name`, recorded in the staging lock as written by cosim."""
         assert self.staging is not None
+        os.write(self._lock_fd, f"{name}\n".encode())
         return self.staging / name
 
     def write_json(self, name: str, data: Any) -> None:
@@ -166,19 +255,21 @@ class ResultFolder:
     def __exit__(self, exc_type, exc, tb) -> None:  # noqa: ANN001
         assert self.staging is not None
         if exc_type is not None:
-            shutil.rmtree(self.staging, ignore_errors=True)
-            self._remove_created()
+            self._abandon()
             if issubclass(exc_type, OSError):  # a full disk, a folder made read-only meanwhile
                 raise SimulationError(f"--out {self.given}: the results could not be written "
                                       f"({exc.strerror or exc}); nothing was changed there") from None
             return
         try:
-            files = sorted(p.name for p in self.staging.iterdir())
+            files = sorted(p.name for p in self.staging.iterdir() if p.name != STAGING_LOCK)
             (self.staging / MARKER).write_text(json.dumps({"written_by": f"cosim {__version__}", "files": files}) + "\n")
             with _locked(self.path.parent):
+                (self.staging / STAGING_LOCK).unlink()  # held until closed: no other run checks meanwhile
                 self.published = self._publish()
+            self._release()
         except OSError as e:
             shutil.rmtree(self.staging, ignore_errors=True)
+            self._release()
             raise SimulationError(f"--out {self.given}: the results could not be written ({e.strerror}); "
                                   "nothing was changed there") from None
 
