@@ -7,7 +7,8 @@ or build step failed on valid input.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 
 
 class CosimError(Exception):
@@ -38,3 +39,18 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """A ' (did you mean X?)' suffix naming the closest candidate, or '' when none is close."""
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+@contextmanager
+def reading(name: str) -> Iterator[None]:
+    """Turn what a parser or arithmetic raises on hostile input (nesting past Python's stack, a
+    number past a float, memory exhausted) while reading the input `name` into an InputError naming
+    it. Wrap readers of user input only: raised elsewhere, these are faults of cosim."""
+    try:
+        yield
+    except RecursionError:
+        raise InputError(f"{name}: nested too deeply to read") from None
+    except OverflowError as e:
+        raise InputError(f"{name}: a number too large to compute with ({e})") from None
+    except MemoryError:
+        raise InputError(f"{name}: too large to read into memory") from None

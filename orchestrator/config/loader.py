@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from orchestrator.errors import InputError, did_you_mean
+from orchestrator.errors import InputError, did_you_mean, reading
 
 Origins = dict[tuple[str, ...], str]
 Locations = dict[tuple[str, ...], tuple[str, ...]]
@@ -158,7 +158,8 @@ def yaml_mapping(text: str, name: str) -> dict[str, Any]:
     """`text` parsed as YAML whose top level is a mapping, its expanded size bounded; `name` says
     where it came from in errors."""
     try:
-        data = load_yaml(text)
+        with reading(name):
+            data = load_yaml(text)
     except YamlInputError as e:
         raise InputError(f"{name}:{e.line}: {e.problem}") from None
     except yaml.YAMLError as e:
@@ -319,7 +320,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(keys):
         raise InputError(f"--set {text}: empty key in '{key}'")
     try:
-        value = load_yaml(raw) if raw.strip() else ""
+        with reading(f"--set {key}"):
+            value = load_yaml(raw) if raw.strip() else ""
     except YamlInputError as e:
         raise InputError(f"--set {key}: {e.problem}") from None
     except yaml.YAMLError:

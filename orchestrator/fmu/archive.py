@@ -20,7 +20,7 @@ from pathlib import Path, PurePosixPath
 
 from fmpy.model_description import ModelDescription
 
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, reading
 from orchestrator.folders import process_alive
 from orchestrator.fmu.binaries import platform_folder, shared_library_suffix
 from orchestrator.fmu.description import read_description
@@ -69,7 +69,7 @@ def max_unpacked_bytes() -> int:
 def safe_extract(fmu: Path, destination: Path) -> None:
     """Unpack `fmu` into `destination` after checking every member and the unpacked size."""
     try:
-        with zipfile.ZipFile(fmu) as zf:
+        with reading(str(fmu)), zipfile.ZipFile(fmu) as zf:
             members = zf.infolist()
             for info in members:
                 _check_member(fmu, info)

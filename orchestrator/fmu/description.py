@@ -16,7 +16,7 @@ from fmpy import read_model_description
 from fmpy.model_description import ModelDescription, ValidationError
 from lxml import etree
 
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, reading
 
 MEMBER = "modelDescription.xml"
 _SETTABLE = ("input", "parameter")
@@ -25,6 +25,11 @@ _RANGED_TYPES = ("Real", "Integer", "Enumeration")
 
 def read_description(directory: Path, fmu: Path) -> ModelDescription:
     """The model description of the FMU unpacked in `directory`; `fmu` names it in errors."""
+    with reading(f"{fmu}: {MEMBER}"):
+        return _read_description(directory, fmu)
+
+
+def _read_description(directory: Path, fmu: Path) -> ModelDescription:
     root = _parse(directory / MEMBER, fmu)
     _check_root(root, fmu)
     _check_model_structure(root, fmu)

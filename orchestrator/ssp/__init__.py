@@ -19,7 +19,7 @@ from typing import Any
 
 from orchestrator.config.loader import LoadedConfig, apply_override
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
-from orchestrator.errors import InputError
+from orchestrator.errors import InputError, reading
 from orchestrator.fmu.archive import refuse_unless_regular_file
 from orchestrator.ssp.convert import description_of, run_config_data
 from orchestrator.ssp.model import SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS
@@ -59,7 +59,8 @@ def read_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[RunC
     refuse_unless_regular_file(Path(path), "SSP file")
     path = Path(path).resolve()
     try:
-        data = run_config_data(read_package(path))
+        with reading(str(path)):
+            data = run_config_data(read_package(path))
     except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check foresaw
         raise InputError(f"{path}: malformed System Structure Package ({type(e).__name__}: {e})") from None
     loaded = LoadedConfig(data, path, _origins(data, str(path)))
