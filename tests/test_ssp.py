@@ -125,7 +125,7 @@ def test_a_system_without_connections_is_valid_ssp(fmus, tmp_path: Path) -> None
     config = tmp_path / "lone.yaml"
     config.write_text(f"""description: one road, nothing connected
 components:
-  road: {{fmu: {fmus["road"]}, parameters: {{mode: flat}}}}
+  road: {{fmu: {fmus["road"]}, parameters: {{mode: iso8608}}}}
 connections: []
 experiment: {{start: 0.0, stop: 0.1, step: 0.001}}
 record: {{signals: ["road.*"]}}
