@@ -3,8 +3,9 @@
 Files go to a hidden staging sibling (`.NAME.staging-PID`) that is renamed into place when the run
 ends. A folder cosim wrote carries a marker (`.cosim-result`) listing its files; `--force` replaces
 only such a folder, and only while it holds nothing else. The staging folder doubles as the lock:
-its file `.cosim-staging` is flock-ed by the run that stages NAME (the kernel releases it when that
-run ends, however it ends, so a reused process id fools nothing), and a second run into NAME is
+its file `.cosim-staging` is locked (a POSIX record lock, which a forked child does not inherit) by
+the run that stages NAME; the kernel releases it when that run ends, however it ends, so a reused
+process id fools nothing, and a second run into NAME is
 refused while it is held (a staging folder without the file is held while the process its name
 gives lives, unless that is init or started after the folder was made). The lock file also lists the files the run writes; a staging folder whose
 lock nobody holds (a killed run) is removed by the next run into the same folder if it holds only
@@ -13,6 +14,7 @@ those files, and left alone, with a warning, if it holds anything else.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import json
 import os
@@ -28,7 +30,7 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.folders import process_alive, refuse_unusable_folder
 
 MARKER = ".cosim-result"
-STAGING_LOCK = ".cosim-staging"  # in a staging folder: flock-ed by its run; the run's pid, then its files
+STAGING_LOCK = ".cosim-staging"  # in a staging folder: locked by its run; the run's pid, then its files
 
 
 # The files `cosim run` writes into a result folder: what a staging folder without a lock file
@@ -63,10 +65,10 @@ def _staging_held(staging: Path, pid: int) -> bool:
     except OSError:
         return False
     try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        fcntl.lockf(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         return False
-    except BlockingIOError:
-        return True
+    except OSError as e:
+        return e.errno in (errno.EACCES, errno.EAGAIN)
     finally:
         os.close(fd)
 
@@ -136,7 +138,7 @@ class ResultFolder:
         self.staging: Path | None = None
         self.published: Path | None = None
         self.created: Path | None = None  # the outermost parent folder __enter__ had to make
-        self._lock_fd = -1  # the staging folder's flock-ed STAGING_LOCK while the run stages
+        self._lock_fd = -1  # the staging folder's locked STAGING_LOCK while the run stages
         cwd = Path.cwd().resolve()
         if self.path.exists() and (self.path.resolve() == cwd or self.path.resolve() in cwd.parents):
             raise InputError(f"--out {self.given}: is the working folder or holds it; choose a folder of its own")
@@ -182,7 +184,7 @@ class ResultFolder:
                 self.staging = parent / f".{self.path.name}.staging-{os.getpid()}"
                 self.staging.mkdir()
                 self._lock_fd = os.open(self.staging / STAGING_LOCK, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
-                fcntl.flock(self._lock_fd, fcntl.LOCK_EX)
+                fcntl.lockf(self._lock_fd, fcntl.LOCK_EX)
                 os.write(self._lock_fd, f"{os.getpid()}\n".encode())
         except OSError as e:
             self._abandon()
