@@ -13,7 +13,7 @@ import uuid
 from xml.sax.saxutils import quoteattr
 
 from orchestrator import __version__
-from orchestrator.fmu.model_table import ModelTable, Variable, allowed_note
+from orchestrator.fmu.model_table import ModelTable, TableVariable, allowed_note
 
 LOG_CATEGORIES = ("logEvents", "logStatusError")
 
@@ -33,7 +33,7 @@ def _number(value: float) -> str:
     return repr(float(value)) if math.isfinite(value) else ("INF" if value > 0 else "-INF")
 
 
-def _initial(v: Variable) -> str | None:
+def _initial(v: TableVariable) -> str | None:
     """The FMI `initial` attribute this project uses (None: leave the FMI default)."""
     if v.causality in ("output", "calculatedParameter") or v.state or v.derivative_of:
         return "calculated"
@@ -42,7 +42,7 @@ def _initial(v: Variable) -> str | None:
     return None
 
 
-def _type_element(v: Variable, index_of_name: dict[str, int]) -> str:
+def _type_element(v: TableVariable, index_of_name: dict[str, int]) -> str:
     attrs = []
     if v.type == "Real" and v.unit:
         attrs.append(f"unit={quoteattr(v.unit)}")
@@ -199,7 +199,7 @@ def model_vars_header(table: ModelTable) -> str:
     return "\n".join(out) + "\n"
 
 
-def _var_info(v: Variable) -> str:
+def _var_info(v: TableVariable) -> str:
     start = 0.0 if v.start is None or v.type == "String" else float(v.start)
     start_string = _c_string(str(v.start)) if v.type == "String" and v.start is not None else "NULL"
     allowed = f"allowed_{v.c_name}" if v.allowed else "NULL"

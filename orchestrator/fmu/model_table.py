@@ -45,7 +45,7 @@ DEFAULT_VARIABILITY = {
 }
 
 
-class VariableSpec(BaseModel):
+class TableRow(BaseModel):
     """One row of the table, as written (before per-wheel expansion)."""
 
     model_config = ConfigDict(extra="forbid")
@@ -88,11 +88,11 @@ class ModelSpec(BaseModel):
     version: str = "0.1.0"
     model_exchange: bool = False
     sources: list[str]
-    variables: list[VariableSpec]
+    variables: list[TableRow]
 
 
 @dataclass
-class Variable:
+class TableVariable:
     """One FMI scalar variable after expansion, with its value reference and C index."""
 
     name: str
@@ -129,16 +129,16 @@ class ModelTable:
     model_exchange: bool
     sources: list[str]
     folder: Path
-    variables: list[Variable] = field(default_factory=list)
+    variables: list[TableVariable] = field(default_factory=list)
 
-    def of_type(self, type_name: str) -> list[Variable]:
+    def of_type(self, type_name: str) -> list[TableVariable]:
         return [v for v in self.variables if v.type == type_name]
 
-    def by_name(self) -> dict[str, Variable]:
+    def by_name(self) -> dict[str, TableVariable]:
         return {v.name: v for v in self.variables}
 
     @property
-    def states(self) -> list[Variable]:
+    def states(self) -> list[TableVariable]:
         return [v for v in self.variables if v.state]
 
 
@@ -151,7 +151,7 @@ def _check_choice(path: Path, where: str, key: str, value: str, options: tuple[s
         raise _fail(path, where, f"{key} '{value}' is not one of {', '.join(options)}{did_you_mean(value, options)}")
 
 
-def _resolve_start(path: Path, spec: VariableSpec) -> Any:
+def _resolve_start(path: Path, spec: TableRow) -> Any:
     where = f"variable '{spec.name}'"
     start = spec.start
     if is_reference(start):
@@ -176,7 +176,7 @@ def _resolve_start(path: Path, spec: VariableSpec) -> Any:
         raise _fail(path, where, f"start {start!r} is not a valid {spec.type}") from None
 
 
-def _check_spec(path: Path, spec: VariableSpec) -> None:
+def _check_spec(path: Path, spec: TableRow) -> None:
     where = f"variable '{spec.name}'"
     _check_choice(path, where, "type", spec.type, TYPES)
     _check_choice(path, where, "causality", spec.causality, CAUSALITIES)
@@ -198,7 +198,7 @@ def _check_spec(path: Path, spec: VariableSpec) -> None:
         raise _fail(path, where, "on_demand: is for Real outputs")
 
 
-def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[Variable]:
+def _expand(spec: TableRow, path: Path, per_wheel_names: set[str]) -> list[TableVariable]:
     """Rows -> scalar variables; `depends: [hub_z]` on a per-wheel row means the same wheel's hub_z."""
     variability = spec.variability or DEFAULT_VARIABILITY[spec.causality]
     start = _resolve_start(path, spec)
@@ -212,7 +212,7 @@ def _expand(spec: VariableSpec, path: Path, per_wheel_names: set[str]) -> list[V
     for wheel, suffix in enumerate(suffixes):
         depends = [d + suffix if d in per_wheel_names else d for d in spec.depends]
         expanded.append(
-            Variable(
+            TableVariable(
                 name=spec.name + suffix,
                 type=spec.type,
                 causality=spec.causality,
@@ -253,7 +253,7 @@ def load_table(folder: Path) -> ModelTable:
     for row in spec.variables:
         _check_spec(path, row)
     per_wheel_names = {r.name for r in spec.variables if r.per_wheel}
-    variables: list[Variable] = []
+    variables: list[TableVariable] = []
     for row in spec.variables:
         variables.extend(_expand(row, path, per_wheel_names))
 
@@ -261,7 +261,7 @@ def load_table(folder: Path) -> ModelTable:
     for v in variables:
         if v.state:
             derivatives.append(
-                Variable(
+                TableVariable(
                     name=f"der({v.name})",
                     type="Real",
                     causality="local",
@@ -301,7 +301,7 @@ def _describe_location(raw: Any, loc: tuple) -> str:
     return ".".join(str(p) for p in loc)
 
 
-def _check_unique_and_dependencies(path: Path, variables: list[Variable]) -> None:
+def _check_unique_and_dependencies(path: Path, variables: list[TableVariable]) -> None:
     seen: set[str] = set()
     for v in variables:
         if v.name in seen:

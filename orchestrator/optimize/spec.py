@@ -32,14 +32,14 @@ from orchestrator.metrics.run_metrics import METRIC_NAMES
 SLOPE_METRICS = ("slope_load_transfer", "slope_roll")
 
 
-class Variable(Strict):
+class DesignVariable(Strict):
     name: str
     lower: float
     upper: float
     drives: list[str] = Field(min_length=1, description="component.parameter names this variable sets")
 
     @model_validator(mode="after")
-    def _bounds(self) -> "Variable":
+    def _bounds(self) -> "DesignVariable":
         if not self.lower < self.upper:
             raise ValueError(f"variable '{self.name}': lower {self.lower} must be below upper {self.upper}")
         for target in self.drives:
@@ -109,7 +109,7 @@ class OptimizeConfig(Strict):
     base: str | None = Field(None, description="run config (path relative to this file)")
     base_overrides: list[str] = Field(default_factory=list)
     function: str | None = Field(None, description="module:callable for a pure-function problem (no FMUs)")
-    variables: list[Variable] = Field(min_length=1)
+    variables: list[DesignVariable] = Field(min_length=1)
     objectives: list[str] = Field(default_factory=lambda: ["a_v", "tire_force_rms_sum"], min_length=1)
     constraints: list[Constraint] = Field(default_factory=list)
     slope: Slope = Field(default_factory=Slope)
