@@ -80,14 +80,19 @@ def _refuse_deep_nesting(text: str) -> None:
     """YamlInputError when collections in `text` nest deeper than MAX_YAML_DEPTH (read from the
     parser's events, which libyaml produces without recursion)."""
     depth = 0
-    for event in yaml.parse(text, Loader=_SAFE_LOADER):
-        if isinstance(event, yaml.CollectionStartEvent):
-            depth += 1
-            if depth > MAX_YAML_DEPTH:
-                raise YamlInputError(f"collections nested more than {MAX_YAML_DEPTH} deep; a "
-                                     "configuration nests a few levels", event.start_mark.line + 1)
-        elif isinstance(event, yaml.CollectionEndEvent):
-            depth -= 1
+    problem = f"collections nested more than {MAX_YAML_DEPTH} deep; a configuration nests a few levels"
+    try:
+        for event in yaml.parse(text, Loader=_SAFE_LOADER):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_YAML_DEPTH:
+                    raise YamlInputError(problem, event.start_mark.line + 1)
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.MarkedYAMLError as e:  # PyYAML >= 6.0.5 stops at a nesting depth of its own
+        if "nesting depth" not in str(e.problem):
+            raise
+        raise YamlInputError(problem, (e.problem_mark.line + 1) if e.problem_mark else 1) from None
 
 
 def dump_yaml(data: Any) -> str:
