@@ -143,20 +143,24 @@ ROAD_CASES = [
 ]
 
 
-def fmu_variant(name: str, edit) -> dict[str, bytes]:  # noqa: ANN001
-    """The road FMU with its model description edited by `edit(text) -> text`, as file `name`."""
-    source = Path(__file__).resolve().parents[1] / "fmus" / "road.fmu"
-    target = Path(name)
+def archive_with_member_edited(source: Path, member: str, edit) -> bytes:  # noqa: ANN001
+    """The zip archive `source` with its text member `member` changed by `edit(text) -> text`."""
     import io
 
     buffer = io.BytesIO()
     with zipfile.ZipFile(source) as zin, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zout:
         for info in zin.infolist():
             data = zin.read(info.filename)
-            if info.filename == "modelDescription.xml":
+            if info.filename == member:
                 data = edit(data.decode()).encode()
             zout.writestr(info, data)
-    return {str(target): buffer.getvalue()}
+    return buffer.getvalue()
+
+
+def fmu_variant(name: str, edit) -> dict[str, bytes]:  # noqa: ANN001
+    """The road FMU with its model description edited by `edit(text) -> text`, as file `name`."""
+    source = Path(__file__).resolve().parents[1] / "fmus" / "road.fmu"
+    return {name: archive_with_member_edited(source, "modelDescription.xml", edit)}
 
 
 def zip_of(members: dict[str, bytes]) -> bytes:
@@ -417,12 +421,7 @@ def exported_ssp(tmp_path_factory, fmus) -> Path:  # noqa: ANN001
 
 
 def _ssp_variant(source: Path, target: Path, edit) -> None:  # noqa: ANN001
-    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
-        for info in zin.infolist():
-            data = zin.read(info.filename)
-            if info.filename == "SystemStructure.ssd":
-                data = edit(data.decode()).encode()
-            zout.writestr(info, data)
+    target.write_bytes(archive_with_member_edited(source, "SystemStructure.ssd", edit))
 
 
 def _first_connection_transformed(text: str) -> str:

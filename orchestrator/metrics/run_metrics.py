@@ -43,17 +43,16 @@ def preload() -> None:
 
 
 def check_before_run(duration: float, criteria: MetricsConfig, recorded: list[str], where: str) -> None:
-    """InputError before a run whose metrics could not be computed: `duration` (s) too short, or a
-    metric's signal not among the `recorded` ones; `where` names the file and key of the run's length."""
+    """InputError before a run whose metrics could not be computed: no signal named, tire forces and
+    static loads in unequal numbers among the `recorded` signals, or `duration` (s) too short; `where`
+    names the file and key of the run's length. (That each named signal is a real output, the
+    system's build checks: it records them, naming the nearest output when one is not.)"""
     if not criteria.enabled:
         return
     named = [getattr(criteria.seat, axis) for axis in "xyz"]
     if all(name is None for name in named) and criteria.tire_forces is None:
         raise InputError("metrics: no signal named (metrics.seat.x/y/z, metrics.tire_forces); name the seat "
                          "accelerations and tire forces, or set metrics.enabled=false")
-    for axis, name in zip("xyz", named):
-        if name is not None and name not in recorded:
-            raise InputError(f"metrics.seat.{axis}: signal '{name}' is not in the time series")
     forces = _matching(recorded, criteria.tire_forces, "tire_forces") if criteria.tire_forces else []
     if criteria.tire_static is not None and criteria.tire_forces is not None:
         statics = _matching(recorded, criteria.tire_static, "tire_static")

@@ -32,6 +32,7 @@ class Session:
     started: float = field(default_factory=time.perf_counter)
     seconds_before: float = 0.0  # total seconds of the sessions before this one
     hypervolume: float = 0.0
+    rows: list[dict] = field(default_factory=list)  # the archive's evaluations after the last generation
 
     @property
     def config_hash(self) -> str:
@@ -58,7 +59,7 @@ class Session:
         self.tell(self.config, self.problem, self.algorithm, population, records)
         state = self.state
         state.generation = generation
-        rows = self.archive.rows(self.config_hash)
+        rows = self.rows = self.archive.rows(self.config_hash)
         if state.reference_point is None:
             state.reference_point = automatic_reference(rows)
         self.hypervolume = hypervolume(feasible_front(rows), state.reference_point) if state.reference_point else 0.0
@@ -140,8 +141,8 @@ class Outputs:
     """pareto.csv and hypervolume.csv after every generation."""
 
     def notify(self, session: Session) -> None:
-        write_outputs(session.out, session.config, session.archive.rows(session.config_hash),
-                      session.state.history, session.state.reference_point, final=False)
+        write_outputs(session.out, session.config, session.rows, session.state.history,
+                      session.state.reference_point, final=False)
 
 
 class Progress:
