@@ -25,6 +25,7 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult
 from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
+from orchestrator.metrics.run_metrics import preload as preload_metrics
 from orchestrator.provenance import git_revision, host, process_start_time, versions
 from orchestrator.study.interrupt import InterruptFlag
 from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
@@ -125,10 +126,10 @@ def _import_in_background(metrics: bool, started: list[threading.Thread]) -> Non
     the main thread, which meets it where the module is needed."""
     def work() -> None:
         try:
-            import pandas  # noqa: F401
             import pyarrow.parquet  # noqa: F401
+            import pandas  # noqa: F401
             if metrics:
-                import scipy.signal  # noqa: F401
+                preload_metrics()
         except Exception:  # noqa: BLE001
             pass
 
