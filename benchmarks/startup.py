@@ -1,7 +1,9 @@
 """Start-up cost of the command line, side by side with the interpreter's own start.
 
     (a) python -c pass                          the interpreter alone
-    (b) python -c "import numpy, pydantic, fmpy.fmi2"   the libraries a run cannot start without
+    (b) the libraries a run cannot start without, loaded as a run loads them: numpy, PyYAML, lxml,
+        fmpy.fmi2, and pydantic with one model validated (`import pydantic` alone defers its
+        machinery to the first model)
     (c) cosim --help
     (d) cosim run, from process start to the first step (run.json's startup_seconds): imports,
         reading and checking the config, unpacking the FMUs, instantiating and initializing them
@@ -30,9 +32,15 @@ from orchestrator.paths import configs_dir
 CONFIG = configs_dir() / "runs" / "passive_track.yaml"
 
 
+LIBRARIES = ("import numpy, yaml, lxml.etree, fmpy.fmi2, pydantic\n"
+             "class Probe(pydantic.BaseModel):\n    x: float = 0.0\nProbe(x=1.0)")
+
+
 def cosim_command() -> list[str]:
-    script = shutil.which("cosim")
-    return [script] if script else [sys.executable, "-m", "orchestrator"]
+    """This environment's `cosim` script (not the first on PATH, which may be a version manager's
+    shim that adds its own start-up), or `python -m orchestrator`."""
+    script = Path(sys.executable).with_name("cosim")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "orchestrator"]
 
 
 def wall(command: list[str]) -> float:
@@ -62,13 +70,13 @@ def main() -> None:
         one_step_run(Path(tmp))  # warm the file cache and the native loop's build
         for _ in range(args.rounds):
             samples["a"].append(wall([sys.executable, "-c", "pass"]))
-            samples["b"].append(wall([sys.executable, "-c", "import numpy, pydantic, fmpy.fmi2"]))
+            samples["b"].append(wall([sys.executable, "-c", LIBRARIES]))
             samples["c"].append(wall([*cosim_command(), "--help"]))
             first_step, total = one_step_run(Path(tmp))
             samples["d"].append(first_step)
             samples["e"].append(total)
     medians = {k: statistics.median(v) for k, v in samples.items()}
-    labels = {"a": "python -c pass", "b": "import numpy, pydantic, fmpy", "c": "cosim --help",
+    labels = {"a": "python -c pass", "b": "the libraries a run needs", "c": "cosim --help",
               "d": "cosim run: start to first step", "e": "cosim run: one step, wall"}
     if args.json:
         print(json.dumps({labels[k]: v for k, v in medians.items()}, indent=2))

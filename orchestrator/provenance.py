@@ -7,7 +7,6 @@ import platform
 import subprocess
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 
 from orchestrator import __version__
@@ -15,6 +14,8 @@ from orchestrator.paths import project_root
 
 
 def _package_version(name: str) -> str | None:
+    from importlib import metadata  # at the end of a run only: not on the start-up path
+
     try:
         return metadata.version(name)
     except metadata.PackageNotFoundError:

@@ -66,8 +66,9 @@ def max_unpacked_bytes() -> int:
         raise InputError(f"COSIM_MAX_UNPACKED_BYTES={value!r}: expected a number of bytes") from None
 
 
-def safe_extract(fmu: Path, destination: Path) -> None:
-    """Unpack `fmu` into `destination` after checking every member and the unpacked size."""
+def safe_extract(fmu: Path, destination: Path, skip: tuple[str, ...] = ()) -> None:
+    """Unpack `fmu` into `destination` after checking every member and the unpacked size; members
+    whose names start with one of `skip` are checked but not written."""
     try:
         with reading(str(fmu)), zipfile.ZipFile(fmu) as zf:
             members = zf.infolist()
@@ -77,7 +78,7 @@ def safe_extract(fmu: Path, destination: Path) -> None:
             if size > limit:
                 raise InputError(f"{fmu}: unpacks to {size / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB "
                                  "allowed (set COSIM_MAX_UNPACKED_BYTES to allow more); refusing to unpack")
-            zf.extractall(destination)
+            zf.extractall(destination, [info for info in members if not info.filename.startswith(skip)])
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, NotImplementedError, zlib.error) as e:
         raise InputError(f"{fmu}: not an FMU (not a valid zip archive) ({e})") from None
     except OSError as e:
@@ -131,21 +132,24 @@ class UnpackedFmu:
 DEFAULT_MAX_UNPACKED_BYTES = 4 * 2**30
 TEMP_PREFIX = "cosim-"
 
-_extracted: dict[tuple[str, int, int], Path] = {}
+NOT_RUN = ("sources/", "documentation/")  # members of an FMU that running it does not read
+
+_extracted: dict[tuple[str, int, int, tuple[str, ...]], Path] = {}
 _unpacked: dict[Path, "UnpackedFmu"] = {}
 
 
-def extract_once(archive: Path, prefix: str) -> Path:
+def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path:
     """`archive` (an FMU or SSP) extracted safely into a temporary folder, once per process per file
-    version (path, size, modification time); the folders are removed at exit."""
+    version (path, size, modification time) and `skip` (see `safe_extract`); the folders are removed
+    at exit."""
     status = archive.stat()
-    key = (str(archive), status.st_size, status.st_mtime_ns)
+    key = (str(archive), status.st_size, status.st_mtime_ns, skip)
     if key not in _extracted:
         if not _extracted:
             remove_orphans()
         directory = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-{prefix}"))
         try:
-            safe_extract(archive, directory)
+            safe_extract(archive, directory, skip)
         except BaseException:
             shutil.rmtree(directory, ignore_errors=True)
             raise
@@ -165,7 +169,7 @@ def unpack(fmu: Path) -> UnpackedFmu:
     """The unpacked FMU (unpacked once per process; the folder is removed at exit)."""
     refuse_unless_regular_file(Path(fmu), "FMU file", " (run 'cosim build' to build the project's FMUs)")
     fmu = Path(fmu).resolve()
-    directory = extract_once(fmu, f"{fmu.stem}-")
+    directory = extract_once(fmu, f"{fmu.stem}-", skip=NOT_RUN)
     if directory not in _unpacked:
         unpacked = UnpackedFmu(fmu, directory)
         unpacked.check_platform()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import platform
 import shutil
+import struct
 
 from orchestrator.errors import InputError
 
@@ -13,7 +14,7 @@ from orchestrator.errors import InputError
 def platform_folder() -> str:
     """FMI 2.0 binaries folder for this machine."""
     system = platform.system()
-    bits = "64" if platform.architecture()[0] == "64bit" else "32"
+    bits = str(8 * struct.calcsize("P"))  # this interpreter's pointer width (platform.architecture runs `file`)
     if system == "Linux":
         return f"linux{bits}"
     if system == "Darwin":

@@ -73,10 +73,10 @@ def _check_model_structure(root: etree._Element, fmu: Path) -> None:
     """Every ModelStructure index and dependency is a variable's 1-based position."""
     count = len(root.findall("ModelVariables/ScalarVariable"))
     for unknown in root.iterfind("ModelStructure/*/Unknown"):
-        where = f"ModelStructure/{unknown.getparent().tag}/Unknown (line {unknown.sourceline})"
         for attribute in ("index", "dependencies"):
             for text in (unknown.get(attribute) or "").split():
                 if text.isdigit() and not 1 <= int(text) <= count:
+                    where = f"ModelStructure/{unknown.getparent().tag}/Unknown (line {unknown.sourceline})"
                     raise InputError(f"{fmu}: {MEMBER}: {where}: {attribute}=\"{unknown.get(attribute)}\" "
                                      f"refers to variable {text}; expected 1 to {count} (the ScalarVariables "
                                      "in order)")
