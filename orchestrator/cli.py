@@ -123,7 +123,7 @@ def parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     optimize.add_argument("--resume", action="store_true", help="continue the optimization in --out")
     optimize.add_argument("--allow-code", action="store_true",
-                          help="let the config's 'function: module:callable' import a module outside cosim")
+                          help="let the config's 'function: module:callable' import and run that module")
     _add_set(optimize, "override a config value, e.g. algorithm.pop_size=8")
     optimize.set_defaults(func=_optimize)
 

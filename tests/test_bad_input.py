@@ -223,22 +223,22 @@ FOLDER_CASES = [
       for key, value in (("experiment.stop", 5), ("metrics.enabled", "false"))),
 ]
 
-ZDT1 = str(configs_dir() / "optimize" / "tests" / "zdt1.yaml")
+ZDT1 = (str(FIXTURE_CONFIGS / "optimize_zdt1.yaml"), "--allow-code")  # its function is the tests' code
 OPTIMIZE_CASES = [
-    run_case("workers-negative", "optimize", ZDT1, "--workers", "-1", says=["--workers -1"]),
-    run_case("workers-zero", "optimize", ZDT1, "--workers", "0", says=["--workers 0"]),
-    run_case("scheduler-not-a-url", "optimize", ZDT1, "--scheduler", "notaurl", says=["--scheduler notaurl", "tcp://"]),
-    run_case("scheduler-no-port", "optimize", ZDT1, "--scheduler", "tcp://127.0.0.1", says=["tcp://127.0.0.1"]),
+    run_case("workers-negative", "optimize", *ZDT1, "--workers", "-1", says=["--workers -1"]),
+    run_case("workers-zero", "optimize", *ZDT1, "--workers", "0", says=["--workers 0"]),
+    run_case("scheduler-not-a-url", "optimize", *ZDT1, "--scheduler", "notaurl", says=["--scheduler notaurl", "tcp://"]),
+    run_case("scheduler-no-port", "optimize", *ZDT1, "--scheduler", "tcp://127.0.0.1", says=["tcp://127.0.0.1"]),
     run_case("function-outside-cosim", "optimize", "f.yaml", says=["f.yaml", "os:system", "--allow-code"],
              files={"f.yaml": "function: os:system\nvariables: [{name: a, lower: 0, upper: 1, drives: [f.a]}]\n"
                               "objectives: [f1]\n"}),
     run_case("variable-bounds-reversed", "optimize", "f.yaml", says=["f.yaml", "lower 1", "below upper 0"],
-             files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+             files={"f.yaml": "function: tests.fixtures.problems:zdt1\n"
                               "variables: [{name: a, lower: 1, upper: 0, drives: [f.a]}]\nobjectives: [f1]\n"}),
     run_case("variable-bound-nan", "optimize", "f.yaml", says=["f.yaml", "variables.0.lower", "finite"],
-             files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+             files={"f.yaml": "function: tests.fixtures.problems:zdt1\n"
                               "variables: [{name: a, lower: .nan, upper: 1, drives: [f.a]}]\nobjectives: [f1]\n"}),
-    run_case("resume-nothing-there", "optimize", ZDT1, "--out", "opt", "--resume", says=["--resume opt"]),
+    run_case("resume-nothing-there", "optimize", *ZDT1, "--out", "opt", "--resume", says=["--resume opt"]),
 ]
 
 def _include_chain(depth: int) -> dict[str, str]:
@@ -262,9 +262,9 @@ SWEEP_CASES = [  # found by an adversarial sweep
     run_case("string-parameter-is-a-folder", "run", str(RUNS / "passive_track.yaml"), *QUICK, "--set",
              "components.road.parameters.track_file=./sub", says=["track_file", "not a regular file"],
              files={"sub/x": ""}),
-    run_case("optimize-out-is-a-file", "optimize", ZDT1, "--workers", "1", "--out", "afile",
+    run_case("optimize-out-is-a-file", "optimize", *ZDT1, "--workers", "1", "--out", "afile",
              says=["--out afile", "not a folder"], files={"afile": "mine"}),
-    run_case("optimize-out-under-a-file", "optimize", ZDT1, "--workers", "1", "--out", "afile/sub",
+    run_case("optimize-out-under-a-file", "optimize", *ZDT1, "--workers", "1", "--out", "afile/sub",
              says=["--out afile/sub", "afile is not a folder"], files={"afile": "mine"}),
     run_case("export-ssp-unwritable", "export-ssp", ISO, "/proc/x.ssp", says=["/proc/x.ssp", "cannot write"]),
     run_case("export-ssp-symlink", "export-ssp", ISO, "link.ssp", says=["link.ssp", "symbolic link"],
@@ -341,11 +341,11 @@ def test_the_suite_has_the_cases_it_claims():
 @pytest.fixture(scope="module")
 def finished_zdt1(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("zdt1") / "opt"
-    assert main(["optimize", ZDT1, "--out", str(out), "--workers", "1", "--set", "algorithm.n_gen=3"]) == 0
+    assert main(["optimize", *ZDT1, "--out", str(out), "--workers", "1", "--set", "algorithm.n_gen=3"]) == 0
     return out
 
 
-RESUME = ["optimize", ZDT1, "--out", "opt", "--workers", "1", "--set", "algorithm.n_gen=3", "--resume"]
+RESUME = ["optimize", *ZDT1, "--out", "opt", "--workers", "1", "--set", "algorithm.n_gen=3", "--resume"]
 
 
 def _resume_case(finished: Path, folder: Path, damage) -> None:  # noqa: ANN001
@@ -573,21 +573,21 @@ def test_a_scheduler_off_this_machine_without_tls_is_warned_about():
 
 
 OPTIMIZER_CASES = [
-    run_case("optimize-seed-negative", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set", "algorithm.seed=-1",
+    run_case("optimize-seed-negative", "optimize", *ZDT1, "--workers", "1", "--out", "o", "--set", "algorithm.seed=-1",
              says=["algorithm.seed", "-1"]),
-    run_case("optimize-population-huge", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set",
+    run_case("optimize-population-huge", "optimize", *ZDT1, "--workers", "1", "--out", "o", "--set",
              "algorithm.pop_size=1000000000", says=["algorithm.pop_size", "100000"]),
-    run_case("optimize-duplicate-variable-name", "optimize", "f.yaml", "--workers", "1", "--out", "o",
-             says=["f.yaml", "variables.1", "'a'"], files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+    run_case("optimize-duplicate-variable-name", "optimize", "f.yaml", "--allow-code", "--workers", "1", "--out", "o",
+             says=["f.yaml", "variables.1", "'a'"], files={"f.yaml": "function: tests.fixtures.problems:zdt1\n"
              "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}, {name: a, lower: 0, upper: 1, drives: [f.x2]}]\n"
              "objectives: [f1, f2]\n"}),
-    run_case("optimize-two-variables-one-target", "optimize", "f.yaml", "--workers", "1", "--out", "o",
-             says=["f.yaml", "f.x1", "drives already"], files={"f.yaml": "function: orchestrator.optimize.test_problems:zdt1\n"
+    run_case("optimize-two-variables-one-target", "optimize", "f.yaml", "--allow-code", "--workers", "1", "--out", "o",
+             says=["f.yaml", "f.x1", "drives already"], files={"f.yaml": "function: tests.fixtures.problems:zdt1\n"
              "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}, {name: b, lower: 0, upper: 1, drives: [f.x1]}]\n"
              "objectives: [f1, f2]\n"}),
-    run_case("optimize-function-objective-count", "optimize", ZDT1, "--workers", "1", "--out", "o", "--set",
+    run_case("optimize-function-objective-count", "optimize", *ZDT1, "--workers", "1", "--out", "o", "--set",
              "objectives=[f1, f2, f3]", "--set", "reference_point=[1, 1, 1]", says=["objectives", "returned 2 values"]),
-    run_case("optimize-tls-without-certificates", "optimize", ZDT1, "--out", "o", "--scheduler", "tls://127.0.0.1:1",
+    run_case("optimize-tls-without-certificates", "optimize", *ZDT1, "--out", "o", "--scheduler", "tls://127.0.0.1:1",
              says=["--scheduler tls://127.0.0.1:1", "TLS settings"]),
     run_case("optimize-neither-base-nor-function", "optimize", "f.yaml", "--out", "o", says=["f.yaml", "neither"],
              files={"f.yaml": "variables: [{name: a, lower: 0, upper: 1, drives: [f.x1]}]\nobjectives: [f1]\n"}),
@@ -606,12 +606,12 @@ def test_a_damaged_archive_row_is_refused_on_resume(tmp_path, capsys):
 
     out = tmp_path / "o"
     settings = ["--workers", "1", "--set", "algorithm.n_gen=2", "--set", "algorithm.pop_size=4"]
-    assert main(["optimize", ZDT1, "--out", str(out), *settings]) == 0
+    assert main(["optimize", *ZDT1, "--out", str(out), *settings]) == 0
     with sqlite3.connect(out / "evaluations.sqlite") as connection:
         connection.execute("UPDATE evaluations SET objectives = '[\"a\", 1' WHERE id = 2")
     before = (out / "evaluations.sqlite").read_bytes()
     capsys.readouterr()
-    assert main(["optimize", ZDT1, "--out", str(out), "--resume", *settings]) == 2
+    assert main(["optimize", *ZDT1, "--out", str(out), "--resume", *settings]) == 2
     err = capsys.readouterr().err
     assert "evaluations.sqlite" in err and "damaged" in err and "Traceback" not in err
     assert (out / "evaluations.sqlite").read_bytes() == before

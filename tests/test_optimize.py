@@ -1,8 +1,9 @@
 """`cosim optimize` (orchestrator/optimize): NSGA-II against pymoo itself, resume after SIGKILL, worker
 faults in native code, a Dask cluster, bad input, and a small XT28 optimization end to end.
 
-Fixtures: configs/optimize/tests/zdt1.yaml (pure function), passive_small.yaml (passive_track.yaml with
-8 s of track, a shorter slope test, pop 6 x 3 generations), tests/fixtures/configs/optimize_crash_probe.yaml
+Fixtures in tests/fixtures/configs: optimize_zdt1.yaml (a pure function, tests/fixtures/problems.py),
+optimize_passive_small.yaml (configs/optimize/passive_track.yaml with
+8 s of track, a shorter slope test, pop 6 x 3 generations), optimize_crash_probe.yaml
 over xt28_crash_probe.yaml beside it (the crash_probe fixture FMU segfaults or hangs on demand).
 """
 
@@ -38,9 +39,8 @@ from orchestrator.paths import configs_dir, project_root
 from orchestrator.system import build_system
 from tests.fixture_paths import FIXTURE_CONFIGS
 
-TESTS = configs_dir() / "optimize" / "tests"
-ZDT1 = TESTS / "zdt1.yaml"
-PASSIVE = TESTS / "passive_small.yaml"
+ZDT1 = (FIXTURE_CONFIGS / "optimize_zdt1.yaml", "--allow-code")  # its function is the tests' code
+PASSIVE = FIXTURE_CONFIGS / "optimize_passive_small.yaml"
 CRASH = FIXTURE_CONFIGS / "optimize_crash_probe.yaml"
 POP = 6
 
@@ -124,7 +124,7 @@ def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
 # ---- 1. the pipeline is pymoo's own NSGA-II ---------------------------------------------------------
 
 def test_zdt1_final_population_equals_pymoo(tmp_path):
-    """configs/optimize/tests/zdt1.yaml through `cosim optimize` (2 worker processes, archive, ask/tell,
+    """optimize_zdt1.yaml through `cosim optimize` (2 worker processes, archive, ask/tell,
     checkpoints). Reference: pymoo's own minimize(get_problem("zdt1", n_var=5), NSGA2(pop_size=20),
     ("n_gen", 15), seed=1). The final non-dominated set (X and F) is identical, element by element in
     the same order (measured: bit-identical, 18 designs)."""
@@ -133,7 +133,7 @@ def test_zdt1_final_population_equals_pymoo(tmp_path):
     from pymoo.problems import get_problem
 
     out = tmp_path / "zdt1"
-    assert optimize(ZDT1, "--out", out, "--workers", "2") == 0
+    assert optimize(*ZDT1, "--out", out, "--workers", "2") == 0
     state, algorithm = replayed(out)
     assert state.generation == 15
     ours_F, ours_X = algorithm.opt.get("F"), algorithm.opt.get("X")
@@ -519,7 +519,7 @@ def test_dask_scheduler_that_does_not_answer(tmp_path, capsys):
         port = s.getsockname()[1]
     out = tmp_path / "nowhere"
     started = time.perf_counter()
-    assert optimize(ZDT1, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}") == 2
+    assert optimize(*ZDT1, "--out", out, "--scheduler", f"tcp://127.0.0.1:{port}") == 2
     elapsed = time.perf_counter() - started
     err = capsys.readouterr().err
     assert f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answered within 10 s" in err
@@ -585,7 +585,7 @@ def test_out_folder_not_empty_without_resume(tmp_path, capsys):
     out.mkdir()
     (out / "notes.txt").write_text("mine\n")
     before = snapshot(out)
-    assert optimize(ZDT1, "--out", out) == 2
+    assert optimize(*ZDT1, "--out", out) == 2
     assert "folder exists and is not empty (use --resume" in capsys.readouterr().err
     assert snapshot(out) == before
 
@@ -642,9 +642,9 @@ def test_a_function_that_does_not_import_is_refused_before_the_workers_start(tmp
     """zdt1.yaml with a function that does not import: the driver tries the function once before
     starting any worker; exit 2 naming it, and no result folder."""
     out = tmp_path / "out"
-    assert optimize(ZDT1, "--out", out, "--set", "function=orchestrator.optimize.test_problems:zdt9") == 2
+    assert optimize(*ZDT1, "--out", out, "--set", "function=tests.fixtures.problems:zdt9") == 2
     err = capsys.readouterr().err
-    assert "cannot import 'orchestrator.optimize.test_problems:zdt9'" in err
+    assert "cannot import 'tests.fixtures.problems:zdt9'" in err
     assert not out.exists()
 
 

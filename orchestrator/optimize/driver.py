@@ -182,13 +182,12 @@ def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> Stat
 
 
 def check_function_allowed(config: OptimizeConfig, origin: str, allow_code: bool) -> None:
-    """InputError unless `function:` names cosim's own code or the user allowed code (--allow-code)."""
+    """InputError unless the config has no `function:` or the user allowed code (--allow-code)."""
     if config.function is None or allow_code:
         return
     module = config.function.partition(":")[0]
-    if module != "orchestrator" and not module.startswith("orchestrator."):
-        raise InputError(f"{origin}: function: '{config.function}' imports module '{module}', code from outside "
-                         "cosim: a config with such a function is a program, not data. Pass --allow-code to run it")
+    raise InputError(f"{origin}: function: '{config.function}' imports module '{module}' and runs its code: "
+                     "a config with a function is a program, not data. Pass --allow-code to run it")
 
 
 def run_optimization(config_path: str | Path, overrides: list[str] | None, out: Path | None,
