@@ -48,7 +48,7 @@ def _run(workload: str, start: mp.Barrier, out: mp.Queue) -> None:  # noqa: ANN0
     else:
         import ctypes
 
-        from orchestrator.fmu.native import load_helper
+        from orchestrator.fmu.c_helpers import load_helper
 
         function = getattr(load_helper(KERNELS), workload)
         function.argtypes, function.restype = [ctypes.c_long], ctypes.c_double

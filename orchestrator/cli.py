@@ -23,7 +23,7 @@ from orchestrator.errors import CosimError, InputError
 
 def _build(args: argparse.Namespace) -> int:
     from orchestrator.fmu.build import build_all
-    from orchestrator.fmu.native import compile_helper
+    from orchestrator.fmu.c_helpers import compile_helper
     from orchestrator.master.compiled import SOURCE as LOOP_SOURCE
 
     for result in build_all(args.names or None, force=args.force):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fmpy import fmi2
 
-from orchestrator.fmu.native import load_helper
+from orchestrator.fmu.c_helpers import load_helper
 
 STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 _Receiver = CFUNCTYPE(None, c_void_p, c_char_p, c_int, c_char_p, c_char_p)

@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from orchestrator.errors import BuildError
-from orchestrator.fmu.native import load_helper
+from orchestrator.fmu.c_helpers import load_helper
 from orchestrator.master.loaded import LoadedSystem, steps_of
 from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome

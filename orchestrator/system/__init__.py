@@ -5,6 +5,6 @@ output to an input, has equal types and units, and no input is fed twice; every 
 lies in its declared range; the Gauss–Seidel order follows from the direct-feedthrough graph.
 """
 
-from orchestrator.system.build import Component, Link, RecordedSignal, System, build_system
+from orchestrator.system.assembly import Component, Link, RecordedSignal, System, build_system
 
 __all__ = ["Component", "Link", "RecordedSignal", "System", "build_system"]

@@ -1,4 +1,4 @@
-"""Build and check a `System` from a validated run configuration."""
+"""Assemble and check a `System` from a validated run configuration."""
 
 from __future__ import annotations
 
