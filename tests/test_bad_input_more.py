@@ -303,3 +303,24 @@ CASES = HOSTILE_CASES + DUPLICATE_CASES + VALIDATE_CASES + DESCRIPTION_CASES + B
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
 def test_bad_input_class(case, fmus, tmp_path, capsys, monkeypatch):  # noqa: ANN001
     check(case, tmp_path, capsys, monkeypatch)
+
+
+def _send_and_exit(connection) -> None:  # noqa: ANN001
+    connection.send(("result", None, 0))
+
+
+def test_ctrl_c_after_the_run_child_has_ended_is_not_an_error():
+    """The run's child sends its result and ends; the parent, polling, reaps it (is_alive) and then
+    sees Ctrl-C: asking the ended child to stop is no fault, and its result is still read."""
+    import multiprocessing as mp
+
+    from orchestrator.master.isolated import _wait
+
+    context = mp.get_context("fork")
+    receiver, sender = context.Pipe(duplex=False)
+    process = context.Process(target=_send_and_exit, args=(sender,))
+    process.start()
+    process.join()
+    assert not process.is_alive()  # reaped: os.kill(pid) now finds no process
+    message = _wait(process, receiver, None, None, 1.0, progress=None, interrupted=lambda: True)
+    assert message == ("result", None, 0)

@@ -94,7 +94,10 @@ def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  #
         elif not process.is_alive() and not receiver.poll(0):  # else it wrote just before it ended: read on
             break
         if interrupted() and not asked_to_stop:
-            os.kill(process.pid, signal.SIGINT)
+            try:
+                os.kill(process.pid, signal.SIGINT)
+            except ProcessLookupError:  # it has ended already (and is_alive() reaped it): its message is read on
+                pass
             asked_to_stop = True
         if progress and np.isfinite(buffers.where[1]):
             progress(min(1.0, (buffers.where[1] - experiment.start) / span))

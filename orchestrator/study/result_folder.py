@@ -125,6 +125,8 @@ def add_written_file(path: Path, name: str) -> None:
         os.replace(tmp, path / MARKER)
 
 
+_NOT_FILE_ERRORS = (ChildProcessError, ProcessLookupError, ConnectionError, TimeoutError)  # OSErrors of no file
+
 class ResultFolder:
     """`with ResultFolder(out) as folder: folder.write_json(...)`; on a clean exit the folder appears.
 
@@ -258,7 +260,7 @@ class ResultFolder:
         assert self.staging is not None
         if exc_type is not None:
             self._abandon()
-            if issubclass(exc_type, OSError):  # a full disk, a folder made read-only meanwhile
+            if issubclass(exc_type, OSError) and not issubclass(exc_type, _NOT_FILE_ERRORS):  # a full disk, say
                 raise SimulationError(f"--out {self.given}: the results could not be written "
                                       f"({exc.strerror or exc}); nothing was changed there") from None
             return
