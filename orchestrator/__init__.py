@@ -1,7 +1,7 @@
 """Co-simulation and multi-objective optimization of forestry-machine suspensions.
 
 Layers (each imports only those before it): config -> fmu -> system -> ssp -> master -> metrics ->
-optimize -> study -> cli. `errors`, `paths`, `folders` and `provenance` are shared leaves.
+optimize -> study -> cli. `errors`, `paths`, `folders`, `provenance` and `stop_signals` are shared leaves.
 """
 
 import os

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from orchestrator import __version__
 from orchestrator.errors import CosimError, InputError
+from orchestrator.stop_signals import describe, end_command_on_stop_signals, raise_interrupted
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -145,9 +146,10 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt as e:
-        print(f"interrupted (Ctrl-C): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM/SIGHUP as `Interrupted`
+        signum = getattr(e, "signum", signal.SIGINT)
+        print(f"interrupted ({describe(signum)}): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
+        return 128 + signum
     except BrokenPipeError:  # `cosim ... | head`: the reader left; nothing more to print
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
@@ -167,9 +169,14 @@ def main(argv: list[str] | None = None) -> int:
 
 def console_main() -> int:
     """The `cosim` command: `main`, then Ctrl-C ignored while the interpreter shuts down (the
-    command's work is done and said; a traceback from a library's thread would only confuse)."""
+    command's work is done and said; a traceback from a library's thread would only confuse).
+    SIGTERM and SIGHUP end it as Ctrl-C does."""
+    end_command_on_stop_signals()
     code = main()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(signum) is raise_interrupted:
+            signal.signal(signum, signal.SIG_DFL)
     return code
 
 

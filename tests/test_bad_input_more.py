@@ -324,3 +324,56 @@ def test_ctrl_c_after_the_run_child_has_ended_is_not_an_error():
     assert not process.is_alive()  # reaped: os.kill(pid) now finds no process
     message = _wait(process, receiver, None, None, 1.0, progress=None, interrupted=lambda: True)
     assert message == ("result", None, 0)
+
+
+def _start_long_run(tmp_path: Path) -> subprocess.Popen:
+    """`cosim run` of a 900 s simulation in its own session, returned once its staging folder exists
+    and the loop has run a second."""
+    import time
+
+    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", ISO, "--set", "experiment.stop=900",
+                                "--out", str(tmp_path / "stopped")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    deadline = time.time() + 60
+    while not list(tmp_path.glob(".stopped.staging-*")) and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    return process
+
+
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP"])
+def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(name, fmus, tmp_path):  # noqa: ANN001
+    """A batch system's SIGTERM, or a closed terminal's SIGHUP, to `cosim run`: the run stops, the
+    series so far is written (status 'interrupted'), one line names the signal, and the exit code is
+    128 + the signal's number; no process is left behind."""
+    import json
+    import signal
+
+    import pandas as pd
+
+    signum = signal.Signals[name]
+    process = _start_long_run(tmp_path)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signum, err
+    assert "Traceback" not in err and f"interrupted ({name}) at t = " in err
+    assert 0.0 < pd.read_parquet(tmp_path / "stopped" / "timeseries.parquet")["time"].iloc[-1] < 900.0
+    record = json.loads((tmp_path / "stopped" / "run.json").read_text())
+    assert record["status"] == "interrupted" and name in record["reason"]
+
+
+def test_a_killed_run_takes_its_child_along(fmus, tmp_path):  # noqa: ANN001
+    """SIGKILL of `cosim run` (no handler can run): the child that steps the FMUs ends with it, not
+    simulating on as an orphan; the next run in that folder removes the staging folder left behind."""
+    import signal
+    import time
+
+    process = _start_long_run(tmp_path)
+    children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
+    assert children, "the run's child process was not found"
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=30)
+    deadline = time.time() + 5
+    while time.time() < deadline and any(Path(f"/proc/{pid}").exists() for pid in children):
+        time.sleep(0.1)
+    assert not any(Path(f"/proc/{pid}").exists() for pid in children), "the child simulates on as an orphan"

@@ -7,11 +7,13 @@ Linux and macOS only (`fork`): the child inherits the built system and loads the
 
 from __future__ import annotations
 
+import ctypes
 import faulthandler
 import mmap
 import multiprocessing as mp
 import os
 import signal
+import sys
 from dataclasses import replace
 from typing import Callable
 
@@ -19,22 +21,42 @@ import numpy as np
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult, Simulator
+from orchestrator.stop_signals import STOP_SIGNALS
 from orchestrator.system import System
 
 POLL_SECONDS = 0.2
+_PR_SET_PDEATHSIG = 1
+
+
+def _end_with_parent() -> None:
+    """Linux: the kernel kills this child if the parent dies (SIGKILL, a crash), in set-up too."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        except (OSError, AttributeError):
+            pass
 
 
 def _child(system: System, master: str, memory: mmap.mmap, connection) -> None:  # noqa: ANN001
     faulthandler.disable()  # a crash is reported by the parent, not as a dump of this process's stack
-    stop = [False]  # SIGINT (the terminal's, or the parent's): end the run at the next progress call
-    signal.signal(signal.SIGINT, lambda signum, frame: stop.__setitem__(0, True))
+    parent = os.getppid()
+    _end_with_parent()
+    stop = [False]  # a stop signal (the terminal's, or the parent's): end the run at the next progress call
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, lambda signum, frame: stop.__setitem__(0, True))
+
+    def stopping(step: int, total: int) -> bool:
+        if os.getppid() != parent:  # the parent is gone: nobody will read the series
+            stop[0] = True
+        return stop[0]
+
     try:
         buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
         with Simulator(system) as simulator:
-            result = simulator.run(master=master, progress=lambda step, total: stop[0], into=buffers)
+            result = simulator.run(master=master, progress=stopping, into=buffers)
             if stop[0] and result.status == "cancelled":
                 result.status = "interrupted"
-                result.reason = f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s"
+                result.reason = f"interrupted at t = {result.failure_time:.6g} s"
         rows = len(result.time)  # the series is in the shared memory already: send only what describes it
         connection.send(("result", replace(result, time=np.empty(0), values=np.empty((0, 0))), rows))
     except InputError as e:
@@ -54,7 +76,8 @@ def run_isolated(system: System, master: str = "native",
                  while_running: Callable[[], None] | None = None) -> RunResult:
     """The run's result; a crash of the child is a failed run (status 'failed', the FMU, the signal
     and the time in the reason) with the series recorded up to it. `progress(fraction)` is called
-    about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT).
+    about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT); the child ends
+    with the parent.
     `while_running()` is called once the child has started (work of the parent's that can overlap the run)."""
     memory = mmap.mmap(-1, 8 * RecordBuffers.size(system))
     buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))

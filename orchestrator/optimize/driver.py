@@ -12,6 +12,7 @@ front as an uninterrupted run. Nothing in a result folder is ever unpickled or i
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -37,6 +38,7 @@ from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_e
 from orchestrator.optimize.front import feasible_front
 from orchestrator.optimize.outputs import write_outputs, write_text_atomic
 from orchestrator.optimize.spec import OptimizeConfig, config_hash, read_optimize_config
+from orchestrator.stop_signals import Interrupted
 
 STATE_FILE = "state.json"
 
@@ -255,10 +257,11 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     interrupted = False
     try:
         stop_reason = run_session(session, terminations, [Checkpoint(save_state), Outputs(), progress])
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:  # Ctrl-C, SIGTERM or SIGHUP
         interrupted = True
-        raise KeyboardInterrupt(f"every finished evaluation is in {out / 'evaluations.sqlite'}; 'cosim optimize "
-                                f"... --out {out} --resume' continues from generation {state.generation + 1}") from None
+        raise Interrupted(getattr(e, "signum", signal.SIGINT),
+                          f"every finished evaluation is in {out / 'evaluations.sqlite'}; 'cosim optimize "
+                          f"... --out {out} --resume' continues from generation {state.generation + 1}") from None
     finally:
         progress.close()
         replaced, n_workers = executor.replaced, executor.n_workers

@@ -27,7 +27,7 @@ from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.metrics.run_metrics import preload as preload_metrics
 from orchestrator.provenance import git_revision, host, process_start_time, versions
-from orchestrator.study.interrupt import InterruptFlag
+from orchestrator.stop_signals import InterruptFlag
 from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
 from orchestrator.system import System, build_system
 
@@ -170,6 +170,8 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         rows, columns = RecordBuffers.shape(prepared.system)
         folder.require_space(8 * rows * (columns + 1) + 2**20)  # the series uncompressed, plus the small files
         result, wall = _simulate(prepared, master, interrupt)
+        if result.status == "interrupted":
+            result.reason = f"interrupted ({interrupt.description}) at t = {result.failure_time:.6g} s"
         frame = result.frame()
         metrics, metrics_error = _metrics(prepared, result, frame)
         record = run_record(prepared, result, wall, master)
@@ -191,12 +193,13 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
               f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
         return 1
     if result.status == "interrupted":
-        print(f"interrupted (Ctrl-C) at t = {result.failure_time:.6g} s: the series up to then is written",
-              file=sys.stderr)
-        return 130
+        print(f"interrupted ({interrupt.description}) at t = {result.failure_time:.6g} s: the series up to "
+              "then is written", file=sys.stderr)
+        return interrupt.exit_code
     if interrupt.requested:
-        print("interrupted (Ctrl-C) as the run ended: its results are complete and written", file=sys.stderr)
-        return 130
+        print(f"interrupted ({interrupt.description}) as the run ended: its results are complete and written",
+              file=sys.stderr)
+        return interrupt.exit_code
     if not result.ok:
         return 1
     return 0 if metrics is not None or not prepared.config.metrics.enabled else 2

@@ -1,0 +1,73 @@
+"""Stop requests during a command: Ctrl-C (SIGINT), and SIGTERM and SIGHUP, which a batch system or a
+closed terminal sends. During a run they set a flag the masters' progress callback reads, so the
+compiled loop (which Python cannot interrupt) stops within one callback interval and the partial
+series is kept. Outside a run they end the command as Ctrl-C does (`Interrupted`)."""
+
+from __future__ import annotations
+
+import signal
+import threading
+from types import FrameType
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # each asks a run to stop and keep its series
+
+
+def describe(signum: int) -> str:
+    """'Ctrl-C' for SIGINT, else the signal's name."""
+    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop signal outside a run (or a second one during it); `signum` says which."""
+
+    def __init__(self, signum: int = signal.SIGINT, detail: str = "") -> None:
+        super().__init__(detail)
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+def raise_interrupted(signum: int, frame: FrameType | None) -> None:
+    raise Interrupted(signum)
+
+
+def end_command_on_stop_signals() -> None:
+    """SIGTERM and SIGHUP end the command like Ctrl-C: cleanup runs, one line, exit 128 + signal."""
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) is signal.SIG_DFL:
+                signal.signal(signum, raise_interrupted)
+
+
+class InterruptFlag:
+    """`with InterruptFlag() as flag: ...`: a stop signal sets `flag.requested` (and `flag.signum`)
+    instead of raising; a second one raises `Interrupted` as usual. Off the main thread it does nothing."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.signum = signal.SIGINT
+        self._previous: dict[int, object] = {}
+
+    @property
+    def description(self) -> str:
+        return describe(self.signum)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if self.requested:
+            raise Interrupted(signum)
+        self.requested, self.signum = True, signum
+
+    def __enter__(self) -> "InterruptFlag":
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._handle) for s in STOP_SIGNALS}
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
