@@ -174,18 +174,56 @@ def test_bad_connections_are_named(tmp_path, fmus, connection, expected):
     assert str(path) in message and f"connections.{index}" in message and expected in message
 
 
-def test_direct_feedthrough_cycle_is_reported_with_the_cycle(tmp_path, fmus):
-    """tire.tire_fz depends on road_z directly; feeding it back into the road's hub_x closes a loop."""
+WHEELS = list(yaml.safe_load((configs_dir() / "xt28.yaml").read_text())["topology"]["wheels"])
+
+
+def _cycle_config(tmp_path: Path) -> Path:
+    """tire.tire_fz depends on road_z directly; feeding tire.deflection back into the road's hub_x
+    closes a direct-feedthrough loop road -> tire -> road on every wheel."""
     data = xt28_with_point_tire()
     data["connections"] = [c for c in data["connections"] if c["to"] != "road.hub_x_*"]
     data["connections"].append({"from": "tire.deflection_*", "to": "road.hub_x_*"})
     data.update(base())
     path = tmp_path / "cycle.yaml"
     path.write_text(yaml.safe_dump(data))
-    message = error_of(path)
-    assert "direct-feedthrough cycle" in message
-    assert "tire.deflection_" in message and "-> road.hub_x_" in message and "-> tire.road_" in message
-    assert f"{path}: connections." in message  # the file and the connection that closes the loop
+    return path
+
+
+def _torn(path: Path, overrides: list[str] | None = None) -> tuple[list[str], list[str]]:
+    config, loaded = read_run_config(str(path), overrides)
+    system = build_system(config, loaded)
+    return [system.components[k].name for k in system.order], [f"{l.source_name} -> {l.target_name}" for l in system.torn]
+
+
+def test_a_direct_feedthrough_cycle_is_torn_into_its_first_component(tmp_path, fmus):
+    """Gauss-Seidel tears the cycle at the links into the cycle's component that comes first in the
+    configuration (the road comes before the tire): the road reads the tire's deflection a step late,
+    and the tire steps after the road."""
+    order, torn = _torn(_cycle_config(tmp_path))
+    assert torn == [f"tire.deflection_{w} -> road.hub_x_{w}" for w in WHEELS]
+    assert order.index("road") < order.index("tire")
+
+
+def test_experiment_tear_chooses_where_a_cycle_is_torn(tmp_path, fmus):
+    """experiment.tear names the inputs to read a step late: tearing the tire's road inputs instead
+    cuts the same cycles, so the tire steps before the road and no road input is torn."""
+    tear = [f"tire.{name}_{w}" for w in WHEELS for name in ("road_z", "road_dzdx", "road_dzdy", "road_vz")]
+    order, torn = _torn(_cycle_config(tmp_path), [f"experiment.tear=[{', '.join(tear)}]"])
+    assert torn and all(link.split(" -> ")[1] in tear for link in torn)
+    assert order.index("tire") < order.index("road")
+
+
+def test_jacobi_needs_no_order_and_tears_nothing(tmp_path, fmus):
+    """Jacobi reads every input at the step's start: the configuration's order, the cycle untouched."""
+    path = _cycle_config(tmp_path)
+    order, torn = _torn(path, ["experiment.master=jacobi"])
+    assert torn == [] and order == list(yaml.safe_load(path.read_text())["components"])
+
+
+def test_experiment_tear_of_an_input_not_connected_is_named(tmp_path, fmus):
+    message = error_of(_cycle_config(tmp_path), ["experiment.tear=[tire.road_zz_fl]"])
+    assert "experiment.tear.0" in message and "'tire.road_zz_fl' is not a connected input" in message
+    assert "did you mean 'tire.road_z_fl'" in message
 
 
 def test_missing_fmu_file(tmp_path):

@@ -58,6 +58,9 @@ class Experiment(Strict):
     init_iterations: int = Field(100, ge=0, description="output exchanges before the first step")
     init_tolerance: float = Field(1e-10, gt=0.0, description="relative settle tolerance of initialization")
     cross_check: bool = Field(False, description="fmpy-SSP-compatible start: connections at zero, no settling")
+    tear: list[str] = Field(default_factory=list, description="Gauss-Seidel: connected inputs (COMPONENT.VARIABLE) "
+                            "that read the previous step's value, tearing direct-feedthrough cycles "
+                            "(a cycle left is torn automatically)")
     limits: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="signal -> [low, high]: the run fails when a signal leaves its range")
 

@@ -120,12 +120,16 @@ class UnpackedFmu:
                 f"{self.library.name}); the FMU has binaries for: {', '.join(found) or 'none'}"
             )
 
-    def output_dependencies(self) -> dict[str, list[str] | None]:
-        """Output name -> names of the inputs it depends on directly (None: unknown, assume all)."""
+    def output_dependencies(self) -> dict[str, list[str]]:
+        """Output name -> names of the inputs it depends on directly (its direct feedthrough). FMI 2.0:
+        no `dependencies` attribute means every known, so every input; a dependency on a state or
+        another non-input is not feedthrough."""
+        inputs = [v.name for v in self.description.modelVariables if v.causality == "input"]
         result = {}
         for unknown in self.description.outputs:
             deps = unknown.dependencies
-            result[unknown.variable.name] = None if deps is None else [d.name for d in deps]
+            result[unknown.variable.name] = list(inputs) if deps is None else \
+                [d.name for d in deps if d.causality == "input"]
         return result
 
 

@@ -109,6 +109,7 @@ def run_record(prepared: PreparedRun, result: RunResult, wall_seconds: float, ma
         "git": git_revision(),
         "host": host(),
         "fmus": {c.name: str(c.fmu.path) for c in prepared.system.components},
+        "torn_connections": [f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn],
     }
 
 
@@ -183,6 +184,10 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
             folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
     for line in summary(Path(config_path).stem, result, wall):
         print(line, file=stream)
+    if prepared.system.torn:
+        torn = ", ".join(f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn)
+        print(f"  direct-feedthrough cycle torn at {torn}: read a step late (experiment.tear chooses where)",
+              file=stream)
     for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
         print(line, file=stream)
     written = "timeseries.parquet, metrics.json, config.yaml, run.json" if prepared.config.metrics.enabled else \

@@ -58,6 +58,7 @@ class System:
     config: RunConfig
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)
     bindings: dict[Key, Key] = field(default_factory=dict)  # target -> source parameter
+    torn: list[Link] = field(default_factory=list)  # Gauss–Seidel links read a step late (feedthrough cycles)
 
     def index(self, name: str) -> int:
         return [c.name for c in self.components].index(name)
@@ -211,44 +212,92 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
     return links
 
 
-def feedthrough_order(system: list[Component], links: list[Link]) -> list[int]:
-    """Gauss–Seidel order: a component comes after every component whose output it reads through a
-    direct-feedthrough path; outputs that depend on no input (states) cut the cycle. Ties keep the
-    configuration's order. A cycle of direct feedthrough is an error naming it."""
+def _feedthrough_links(system: list[Component], links: list[Link]) -> list[Link]:
+    """The links whose source output depends directly on an input of its component."""
     dependencies = [c.fmu.output_dependencies() for c in system]
-    edges: dict[int, set[int]] = {k: set() for k in range(len(system))}
-    labels: dict[tuple[int, int], str] = {}
+    inputs = [[v.name for v in c.fmu.description.modelVariables if v.causality == "input"] for c in system]
+    feedthrough = []
     for link in links:
         output = link.source_name.split(".", 1)[1]
-        deps = dependencies[link.source].get(output)
-        if deps is not None and not deps:
-            continue  # the source's value does not depend on its inputs: no ordering needed
-        label = f"{link.source_name} -> {link.target_name} ({link.origin})" if link.origin else \
-            f"{link.source_name} -> {link.target_name}"
-        if link.source == link.target:
-            raise InputError(f"direct-feedthrough cycle: {label}")
-        edges[link.target].add(link.source)
-        labels[(link.source, link.target)] = label
-    order: list[int] = []
-    state: dict[int, str] = {}
+        if dependencies[link.source].get(output, inputs[link.source]):
+            feedthrough.append(link)
+    return feedthrough
 
-    def visit(node: int, path: list[int]) -> None:
-        if state.get(node) == "done":
-            return
-        if state.get(node) == "active":
-            cycle = path[path.index(node):] + [node]
-            steps = [labels[(cycle[i + 1], cycle[i])] for i in range(len(cycle) - 1)]
-            raise InputError("direct-feedthrough cycle the Gauss-Seidel order cannot break: "
-                             + "; ".join(reversed(steps)))
+
+def _link_label(link: Link) -> str:
+    return f"{link.source_name} -> {link.target_name}" + (f" ({link.origin})" if link.origin else "")
+
+
+def _find_cycle(n_components: int, links: list[Link]) -> list[Link] | None:
+    """One cycle of `links` (each source before its target), or None when there is none."""
+    into: dict[int, list[Link]] = {k: [] for k in range(n_components)}
+    for link in links:
+        into[link.target].append(link)
+    state: dict[int, str] = {}
+    path: list[Link] = []
+
+    def visit(node: int) -> list[Link] | None:
         state[node] = "active"
-        for source in sorted(edges[node]):
-            visit(source, path + [node])
+        for link in into[node]:
+            if state.get(link.source) == "active":
+                start = next((k for k, step in enumerate(path) if step.target == link.source), len(path))
+                return [link, *path[start:]]
+            if state.get(link.source) is None:
+                path.append(link)
+                found = visit(link.source)
+                if found:
+                    return found
+                path.pop()
         state[node] = "done"
+        return None
+
+    for node in range(n_components):
+        if state.get(node) is None:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def _topological(n_components: int, links: list[Link]) -> list[int]:
+    """Sources before targets; ties keep the configuration's order (the links have no cycle)."""
+    order: list[int] = []
+    done: set[int] = set()
+    sources = {k: sorted({link.source for link in links if link.target == k}) for k in range(n_components)}
+
+    def visit(node: int) -> None:
+        if node in done:
+            return
+        done.add(node)
+        for source in sources[node]:
+            visit(source)
         order.append(node)
 
-    for node in range(len(system)):
-        visit(node, [])
+    for node in range(n_components):
+        visit(node)
     return order
+
+
+def feedthrough_order(system: list[Component], links: list[Link], master: str = "gauss-seidel",
+                      torn_inputs: tuple[str, ...] = ()) -> tuple[list[int], list[Link]]:
+    """The stepping order and the torn links. Jacobi reads every input at the step's start: the
+    configuration's order, nothing torn. Gauss–Seidel steps a component after every component whose
+    output it reads through direct feedthrough (outputs that depend on no input, states, cut a loop).
+    A direct-feedthrough cycle is torn: the links into the inputs named in `torn_inputs`
+    (`experiment.tear`), then, while a cycle remains, the links into the cycle's component that comes
+    first in the configuration; a torn link's target reads the source's value of the previous step."""
+    if master == "jacobi":
+        return list(range(len(system))), []
+    remaining = [link for link in _feedthrough_links(system, links)]
+    torn = [link for link in remaining if link.target_name in torn_inputs]
+    remaining = [link for link in remaining if link not in torn]
+    while (cycle := _find_cycle(len(system), remaining)) is not None:
+        first = min(link.target for link in cycle)
+        sources = {link.source for link in cycle if link.target == first}
+        cut = [link for link in remaining if link.target == first and link.source in sources]
+        torn += cut
+        remaining = [link for link in remaining if link not in cut]
+    return _topological(len(system), remaining), torn
 
 
 def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[RecordedSignal]:
@@ -314,12 +363,22 @@ def _check_record_fits(config: RunConfig, loaded: LoadedConfig, n_signals: int) 
             f"record.decimation or record fewer signals (record.signals)")
 
 
+def _check_tear(config: RunConfig, loaded: LoadedConfig, links: list[Link]) -> None:
+    connected = [link.target_name for link in links]
+    for k, name in enumerate(config.experiment.tear):
+        if name not in connected:
+            raise InputError(f"{_origin(loaded, 'experiment', 'tear', str(k))}: '{name}' is not a connected input"
+                             f"{did_you_mean(name, connected)}; experiment.tear names inputs (COMPONENT.VARIABLE) "
+                             "whose connection Gauss-Seidel reads a step late")
+
+
 def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
     """Unpack the FMUs, check parameters, connections and recorded signals, derive the order."""
     components = _components(config, loaded)
     bindings = _bind(config, loaded, components)
     links = _links(config, loaded, components)
-    order = feedthrough_order(components, links)
+    _check_tear(config, loaded, links)
+    order, torn = feedthrough_order(components, links, config.experiment.master, tuple(config.experiment.tear))
     recorded = _recorded(config, loaded, components)
     _check_record_fits(config, loaded, len(recorded))
-    return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings)
+    return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings, torn)

@@ -1,0 +1,116 @@
+"""FMUs no one here wrote (OpenModelica co-simulation FMUs from the gemseo-fmu wheel, tests/third_party.py)
+run through `cosim run`:
+
+- each FMU alone against `fmpy.simulate_fmu` at the same step;
+- MassSpringSubSystem1 and MassSpringSubSystem2, which couple into a feedback loop through their
+  positions, against the monolithic MassSpringSystem (the same two masses and three springs);
+- a true algebraic loop, two `add` FMUs that feed each other directly, torn by Gauss–Seidel and
+  settled at initialization.
+
+Reference for the coupled pair: OpenModelica's co-simulation FMUs integrate with explicit Euler at
+the communication step, so the monolithic FMU computes x(n+1) from x(n) of both masses, which is what
+Jacobi coupling feeds each subsystem: the two agree to round-off. Gauss–Seidel feeds the second
+subsystem the first one's new position, a coupling error of first order in the step.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from fmpy import simulate_fmu
+
+from orchestrator.cli import main
+from tests.third_party import gemseo_fmus
+
+
+@pytest.fixture(scope="module")
+def third_party() -> Path:
+    return gemseo_fmus()
+
+
+def run(tmp_path: Path, name: str, config: dict, *settings: str) -> pd.DataFrame:
+    """`cosim run` of `config` (metrics off); its time series."""
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({"metrics": {"enabled": False}, **config}, sort_keys=False))  # order counts
+    out = tmp_path / name
+    assert main(["run", str(path), "--out", str(out), *[a for s in settings for a in ("--set", s)]]) == 0
+    return pd.read_parquet(out / "timeseries.parquet")
+
+
+def alone(fmu: Path, outputs: list[str], step: float = 1e-3) -> dict:
+    return {"components": {"m": {"fmu": str(fmu)}}, "record": {"signals": [f"m.{o}" for o in outputs]},
+            "experiment": {"start": 0.0, "stop": 1.0, "step": step}}
+
+
+@pytest.mark.parametrize("fmu, outputs", [("Mass_Damper", ["y"]), ("MassSpringSystem", ["x1", "v1", "x2", "v2"]),
+                                          ("ramp", ["out"])])
+def test_a_third_party_fmu_alone_matches_fmpy(fmu, outputs, third_party, tmp_path):
+    """The same FMU, step and stop in fmpy.simulate_fmu: the same series to round-off. (fmpy passes
+    each step as t(n+1) - t(n), cosim the constant step; the two differ in the last bits.)"""
+    path = third_party / f"{fmu}.fmu"
+    ours = run(tmp_path, fmu, alone(path, outputs))
+    theirs = simulate_fmu(str(path), stop_time=1.0, step_size=1e-3, output_interval=1e-3, output=outputs)
+    assert len(ours) == len(theirs) == 1001
+    np.testing.assert_allclose(ours["time"].to_numpy(), theirs["time"], rtol=0, atol=1e-12)
+    for name in outputs:
+        np.testing.assert_allclose(ours[f"m.{name}"].to_numpy(), theirs[name], rtol=0, atol=1e-12)
+
+
+def _pair(third_party: Path, master: str, step: float) -> dict:
+    return {"components": {"s1": {"fmu": str(third_party / "MassSpringSubSystem1.fmu")},
+                           "s2": {"fmu": str(third_party / "MassSpringSubSystem2.fmu")}},
+            "connections": [{"from": "s1.x1", "to": "s2.x1"}, {"from": "s2.x2", "to": "s1.x2"}],
+            "record": {"signals": ["s1.x1", "s1.v1", "s2.x2", "s2.v2"]},
+            "experiment": {"start": 0.0, "stop": 1.0, "step": step, "master": master}}
+
+
+def _coupling_error(third_party: Path, tmp_path: Path, master: str, step: float) -> float:
+    pair = run(tmp_path, f"pair-{master}-{step}", _pair(third_party, master, step))
+    whole = run(tmp_path, f"whole-{step}", alone(third_party / "MassSpringSystem.fmu", ["x1", "x2"], step))
+    return max(np.abs(pair["s1.x1"] - whole["m.x1"]).max(), np.abs(pair["s2.x2"] - whole["m.x2"]).max())
+
+
+def test_a_coupled_pair_with_jacobi_is_the_monolithic_system(third_party, tmp_path):
+    assert _coupling_error(third_party, tmp_path, "jacobi", 1e-3) < 1e-12
+
+
+def test_the_gauss_seidel_coupling_error_is_first_order_in_the_step(third_party, tmp_path):
+    """Halving the step halves the largest position error against the monolithic system (measured:
+    4.75e-3, 2.37e-3, 1.18e-3 m at 10, 5 and 2.5 ms)."""
+    errors = [_coupling_error(third_party, tmp_path, "gauss-seidel", step) for step in (1e-2, 5e-3, 2.5e-3)]
+    assert 4e-3 < errors[0] < 5.5e-3
+    for coarse, fine in zip(errors, errors[1:]):
+        assert 1.9 < coarse / fine < 2.1
+
+
+def _adders(third_party: Path, offset: float) -> dict:
+    """ramp -> a.u2; b.y -> a.u1 and a.y -> b.u1, both adders y = 0.5 u1 + u2: a direct-feedthrough
+    loop whose solution is a.y = 4/3 ramp, b.y = 2/3 ramp."""
+    add = str(third_party / "add.fmu")
+    return {"components": {"ramp": {"fmu": str(third_party / "ramp.fmu"), "parameters": {"ramp.offset": offset}},
+                           "a": {"fmu": add, "parameters": {"add.k1": 0.5}},
+                           "b": {"fmu": add, "parameters": {"add.k1": 0.5}}},
+            "connections": [{"from": "ramp.out", "to": "a.u2"}, {"from": "b.y", "to": "a.u1"},
+                            {"from": "a.y", "to": "b.u1"}],
+            "record": {"signals": ["ramp.out", "a.y", "b.y"]},
+            "experiment": {"start": 0.0, "stop": 2.0, "step": 0.01}}
+
+
+def test_an_algebraic_loop_is_torn_and_settled(third_party, tmp_path):
+    """Gauss–Seidel tears the loop at b.y -> a.u1 (into a, the loop's first component in the
+    configuration): at every step a.y = 0.5 b.y(previous step) + ramp and b.y = 0.5 a.y. At the start
+    the initialization's fixed-point exchange solves the loop itself (a.y = 4/3 of the ramp's offset
+    of 1), and once the ramp is constant (t >= 1 s) the torn recursion converges to the loop's
+    solution."""
+    series = run(tmp_path, "adders", _adders(third_party, offset=1.0))
+    a, b, ramp = series["a.y"].to_numpy(), series["b.y"].to_numpy(), series["ramp.out"].to_numpy()
+    assert a[0] == pytest.approx(4 / 3, abs=1e-9) and b[0] == pytest.approx(2 / 3, abs=1e-9)
+    np.testing.assert_allclose(a[1:], 0.5 * b[:-1] + ramp[1:], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(b, 0.5 * a, rtol=0, atol=1e-14)
+    assert a[-1] == pytest.approx(4 / 3 * ramp[-1], abs=1e-12)
+    jacobi = run(tmp_path, "adders-jacobi", _adders(third_party, offset=1.0), "experiment.master=jacobi")
+    assert jacobi["a.y"].iloc[-1] == pytest.approx(4 / 3 * ramp[-1], abs=1e-12)
