@@ -15,7 +15,9 @@ subsystem the first one's new position, a coupling error of first order in the s
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
+from xml.sax.saxutils import escape
 
 import numpy as np
 import pandas as pd
@@ -114,3 +116,40 @@ def test_an_algebraic_loop_is_torn_and_settled(third_party, tmp_path):
     assert a[-1] == pytest.approx(4 / 3 * ramp[-1], abs=1e-12)
     jacobi = run(tmp_path, "adders-jacobi", _adders(third_party, offset=1.0), "experiment.master=jacobi")
     assert jacobi["a.y"].iloc[-1] == pytest.approx(4 / 3 * ramp[-1], abs=1e-12)
+
+
+def _renamed(fmu: Path, folder: Path, names: dict[str, str]) -> Path:
+    """A copy of `fmu` whose model description calls variables by other names (the binary knows
+    only value references, so it runs unchanged)."""
+    copy = folder / f"renamed-{fmu.name}"
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as target:
+        for member in source.infolist():
+            data = source.read(member)
+            if member.filename == "modelDescription.xml":
+                text = data.decode()
+                for old, new in names.items():
+                    text = text.replace(f'name="{old}"', f'name="{escape(new, {chr(34): "&quot;"})}"')
+                data = text.encode()
+            target.writestr(member, data)
+    return copy
+
+
+def test_any_fmi_variable_name_can_be_used(third_party, tmp_path):
+    """Structured (mass.m), array (sensor.y[1]) and quoted ('force in') names in parameters, `--set`,
+    connections, record and limits: the component is what comes before the first dot."""
+    fmu = _renamed(third_party / "Mass_Damper.fmu", tmp_path, {"y": "sensor.y[1]", "f": "'force in'"})
+    config = {"components": {"md": {"fmu": str(fmu), "parameters": {"mass.m": 2.0}}, "md2": {"fmu": str(fmu)}},
+              "connections": [{"from": "md.sensor.y[1]", "to": "md2.'force in'"}],
+              "record": {"signals": ["md.sensor.y[1]", "md2.sensor.y[1]", "md.mass.v"]},
+              "experiment": {"start": 0.0, "stop": 0.5, "step": 1e-3, "limits": {"md.sensor.y[1]": [-10.0, 10.0]}}}
+    series = run(tmp_path, "names", config, "components.md2.parameters.mass.m=3.0", "experiment.limits.md.mass.v=[-1e3, 1e3]")
+    assert list(series.columns) == ["time", "md.sensor.y[1]", "md2.sensor.y[1]", "md.mass.v"]
+    resolved = yaml.safe_load((tmp_path / "names" / "config.yaml").read_text())
+    assert resolved["components"]["md2"]["parameters"] == {"mass.m": 3.0}
+    assert set(resolved["experiment"]["limits"]) == {"md.sensor.y[1]", "md.mass.v"}
+    unrenamed = run(tmp_path, "plain", {**config, "components": {
+        "md": {"fmu": str(third_party / "Mass_Damper.fmu"), "parameters": {"mass.m": 2.0}},
+        "md2": {"fmu": str(third_party / "Mass_Damper.fmu")}},
+        "connections": [{"from": "md.y", "to": "md2.f"}], "record": {"signals": ["md.y", "md2.y", "md.mass.v"]},
+        "experiment": {**config["experiment"], "limits": {}}}, "components.md2.parameters.mass.m=3.0")
+    np.testing.assert_array_equal(series.to_numpy(), unrenamed.to_numpy())

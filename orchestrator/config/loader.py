@@ -315,13 +315,26 @@ def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Ori
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)$")
 
+# Mappings whose keys are FMI variable names or COMPONENT.VARIABLE ('*' stands for any one key): in
+# `--set`, what follows such a prefix is one key, dots and all (components.m.parameters.mass.m=2).
+_NAME_MAPPINGS = (("components", "*", "parameters"), ("bindings", "*"), ("experiment", "limits"),
+                  ("parameters",), ("slope_test", "standing"))
+
+
+def _name_keys(keys: list[str]) -> list[str]:
+    for prefix in _NAME_MAPPINGS:
+        n = len(prefix)
+        if len(keys) > n + 1 and all(p in ("*", k) for p, k in zip(prefix, keys)):
+            return [*keys[:n], ".".join(keys[n:])]
+    return keys
+
 
 def parse_override(text: str) -> tuple[list[str], Any]:
     """'a.b.c=90000' -> (['a', 'b', 'c'], 90000); the value is read as YAML (numbers, true, lists)."""
     if "=" not in text:
         raise InputError(f"--set {text}: expected KEY=VALUE, e.g. components.susp.parameters.k_front=90000")
     key, raw = text.split("=", 1)
-    keys = [k for k in key.strip().split(".")]
+    keys = _name_keys(key.strip().split("."))
     if not all(keys):
         raise InputError(f"--set {text}: empty key in '{key}'")
     try:

@@ -7,7 +7,6 @@ with the nearest valid key suggested for a misspelt one.
 from __future__ import annotations
 
 import math
-import re
 from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -17,7 +16,13 @@ from orchestrator.config.validation import Strict, error_origin, key_in_file, va
 from orchestrator.config.vehicle import Topology
 
 ParameterValue = float | int | bool | str
-_SIGNAL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.[A-Za-z0-9_*?\[\]()]+$")
+
+
+def is_component_dot_variable(text: str) -> bool:
+    """COMPONENT.VARIABLE: an identifier, a dot, then any FMI variable name (structured `a.b.c`,
+    arrays `a[1]`, quoted `'x y'`); the first dot splits, as component names hold none."""
+    component, dot, variable = text.partition(".")
+    return bool(dot) and component.isidentifier() and bool(variable.strip())
 
 
 class Component(Strict):
@@ -38,7 +43,7 @@ class Connection(Strict):
     @field_validator("source", "target")
     @classmethod
     def _component_dot_variable(cls, v: str) -> str:
-        if not _SIGNAL.match(v):
+        if not is_component_dot_variable(v):
             raise ValueError(f"'{v}' is not COMPONENT.VARIABLE (a '*' matches part of the variable name)")
         return v
 

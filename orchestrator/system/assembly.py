@@ -203,7 +203,7 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
             if source_var.type != "Real":
                 raise InputError(f"{where}: {source} -> {target}: only Real connections are supported "
                                  f"(found {source_var.type})")
-            if (source_var.unit or "") != (target_var.unit or ""):
+            if source_var.unit and target_var.unit and source_var.unit != target_var.unit:  # none declared: any
                 raise InputError(f"{where}: unit mismatch {source} [{source_var.unit}] -> {target} [{target_var.unit}]")
             if target in fed:
                 raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
@@ -309,9 +309,18 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
         for v in c.fmu.description.modelVariables
         if v.causality == "output" and v.type == "Real"
     ]
+    readable = {  # any Real variable may be read by its exact name (a local, an array element a[1], ...)
+        f"{c.name}.{v.name}": (k, f"{c.name}.{v.name}", v.valueReference)
+        for k, c in enumerate(system)
+        for v in c.fmu.description.modelVariables
+        if v.type == "Real"
+    }
     chosen: dict[str, RecordedSignal] = {}
     for k, pattern in enumerate(config.record.signals):
-        matches = [c for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
+        if pattern in readable:  # before the glob: '[1]' in a name is not a character class
+            matches = [readable[pattern]]
+        else:
+            matches = [c for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
         if not matches:
             names = [c[1] for c in candidates]
             raise InputError(f"{_origin(loaded, 'record', 'signals', str(k))}: '{pattern}' matches no Real output"
@@ -333,10 +342,10 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
                                  f"{did_you_mean(pattern, by_name)}")
             needed += [(name, ("metrics", key)) for name in matches]
     for signal, keys in needed:
-        if signal not in by_name:
-            raise InputError(f"{_origin(loaded, *keys)}: '{signal}' is not a Real output"
+        if signal not in readable:
+            raise InputError(f"{_origin(loaded, *keys)}: '{signal}' is not a Real variable"
                              f"{did_you_mean(signal, by_name)}")
-        chosen.setdefault(signal, RecordedSignal(*by_name[signal]))
+        chosen.setdefault(signal, RecordedSignal(*readable[signal]))
     return list(chosen.values())
 
 
