@@ -131,6 +131,7 @@ FMI2_Export fmi2Status fmi2Terminate(fmi2Component c) {
 FMI2_Export fmi2Status fmi2Reset(fmi2Component c) {
     FMI2_BEGIN(c, fmi2Reset);
     layer_set_start_values(m); /* m->priv stays: model_setup may reuse it (a cached road profile) */
+    m->terminated = 0;
     m->mode = MODE_INSTANTIATED;
     return fmi2OK;
 }
@@ -149,6 +150,7 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
     m->time = currentCommunicationPoint;
     fmi2Status status = model_step(m, communicationStepSize);
     if (status >= fmi2Error) return enter_error_mode_on_error(m, status);
+    if (m->terminated) return fmi2Discard; /* the model ended the simulation at m->time */
     m->time = currentCommunicationPoint + communicationStepSize;
     layer_outputs_refreshed(m);
     return status;
@@ -182,9 +184,13 @@ FMI2_Export fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKin
 
 FMI2_Export fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                             fmi2Boolean *value) {
-    (void)s;
-    (void)value;
-    return layer_unsupported(c, "fmi2GetBooleanStatus");
+    FMI2_BEGIN(c, fmi2GetBooleanStatus);
+    if (!value) return fmi2Error;
+    if (s == fmi2Terminated) {
+        *value = m->terminated ? fmi2True : fmi2False;
+        return fmi2OK;
+    }
+    return layer_unsupported(c, "fmi2GetBooleanStatus for this status kind");
 }
 
 FMI2_Export fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s,

@@ -35,6 +35,7 @@
 #define ALLOWED_fmi2SetString               ANY_BUT_ERROR,             ANY_BUT_ERROR
 #define ALLOWED_fmi2DoStep                  IN(MODE_STEPPING),         NOWHERE
 #define ALLOWED_fmi2GetRealStatus           ANYWHERE,                  ANYWHERE
+#define ALLOWED_fmi2GetBooleanStatus        ANYWHERE,                  ANYWHERE
 #define ALLOWED_fmi2EnterEventMode          NOWHERE,                   ANY_BUT_ERROR
 #define ALLOWED_fmi2NewDiscreteStates       NOWHERE,                   ANY_BUT_ERROR
 #define ALLOWED_fmi2EnterContinuousTimeMode NOWHERE,                   ANY_BUT_ERROR

@@ -71,6 +71,8 @@ typedef struct ModelInstance {
     double time;          /* s */
     char *resource_dir;   /* file-system path of the unpacked resources/ folder, or NULL */
     void *priv;           /* the model's own data, owned by model_setup / model_cleanup */
+    int terminated;       /* set by model_step to end the simulation at m->time (its last successful
+                           * time): fmi2DoStep returns fmi2Discard, fmi2Terminated is true */
 
     /* owned by the layer */
     char *instance_name;

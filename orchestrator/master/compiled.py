@@ -22,7 +22,7 @@ from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
-LAYOUT_VERSION = 2  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
+LAYOUT_VERSION = 3  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
 
 
@@ -32,6 +32,7 @@ class LoopComponent(ctypes.Structure):
         ("set_real", c_void_p),
         ("get_real", c_void_p),
         ("do_step", c_void_p),
+        ("get_boolean_status", c_void_p),
         ("n_inputs", c_int),
         ("input_vr", POINTER(c_uint)),
         ("input_source", POINTER(c_int)),
@@ -200,6 +201,7 @@ class NativeMaster:
             c.set_real = _function_address(slave, "fmi2SetReal")
             c.get_real = _function_address(slave, "fmi2GetReal")
             c.do_step = _function_address(slave, "fmi2DoStep")
+            c.get_boolean_status = _function_address(slave, "fmi2GetBooleanStatus")
             c.n_inputs = len(component.input_vrs)
             c.input_vr = self._array(component.input_vrs, np.uint32, c_uint)
             c.input_source = self._array(component.input_sources, np.int32, c_int)
@@ -274,7 +276,7 @@ class NativeMaster:
         n_rows = run.recorder.rows_written
         c = run.outcome
         outcome = RunOutcome(steps_done=c.steps_done, failure=Failure(c.failure), failed_component=c.failed_component,
-                             failed_signal=c.failed_signal, failure_time=c.failure_time)
+                             fmi_status=c.fmi_status, failed_signal=c.failed_signal, failure_time=c.failure_time)
         result = RunResult(
             columns=[s.name for s in system.recorded],
             time=into.record_time[:n_rows].copy(),

@@ -21,7 +21,7 @@
 
 #define EXPORT __attribute__((visibility("default")))
 
-#define LAYOUT_VERSION 2
+#define LAYOUT_VERSION 3
 
 /* Why a run ended early; the Python IntEnum `Failure` (result.py) is checked against these names. */
 typedef enum {
@@ -30,11 +30,12 @@ typedef enum {
     FAILURE_NOT_FINITE, /* a signal became NaN or infinite */
     FAILURE_LIMIT_LEFT, /* a signal left its configured limits */
     FAILURE_CANCELLED,  /* the progress callback asked to stop */
+    FAILURE_TERMINATED, /* an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true */
     FAILURE_KINDS
 } Failure;
 
 static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "NOT_FINITE", "LIMIT_LEFT",
-                                                         "CANCELLED"};
+                                                         "CANCELLED", "TERMINATED"};
 
 /* ---- what the stepping algorithm works on -------------------------------------------------------- */
 
@@ -43,6 +44,7 @@ typedef struct {
     fmi2SetRealTYPE *set_real;
     fmi2GetRealTYPE *get_real;
     fmi2DoStepTYPE *do_step;
+    fmi2GetBooleanStatusTYPE *get_boolean_status;
     int n_inputs;
     const fmi2ValueReference *input_vr;
     const int *input_source;  /* buffer index feeding each input */
@@ -73,8 +75,8 @@ typedef struct {
 typedef struct {
     long steps_done;
     int failure;              /* a Failure */
-    int failed_component;     /* for FAILURE_FMU_ERROR */
-    int fmi_status;           /* for FAILURE_FMU_ERROR */
+    int failed_component;     /* for FAILURE_FMU_ERROR and FAILURE_TERMINATED */
+    int fmi_status;           /* for FAILURE_FMU_ERROR and FAILURE_TERMINATED */
     int failed_signal;        /* buffer index, for FAILURE_NOT_FINITE and FAILURE_LIMIT_LEFT */
     double failure_time;      /* s */
     double loop_seconds;      /* wall time of the whole loop */
@@ -169,8 +171,17 @@ static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int inde
     return status;
 }
 
+/* Whether a component that answered fmi2Discard ended the simulation: fmi2GetBooleanStatus(fmi2Terminated)
+ * succeeds and says so (FMI 2.0, section 4.2.3). Asked only after a refusal, so it costs a run nothing. */
+static int ended_simulation(const LoopComponent *c) {
+    fmi2Boolean terminated = fmi2False;
+    return c->get_boolean_status && c->get_boolean_status(c->component, fmi2Terminated, &terminated) == fmi2OK &&
+           terminated;
+}
+
 /* One communication step from t: every component in order. 0, with the FMU failure in `outcome`,
- * when a call returned fmi2Discard or worse (a step not done ends a fixed-step run too). */
+ * when a call returned fmi2Discard or worse (a step not done ends a fixed-step run too); a component
+ * that ended the simulation is FAILURE_TERMINATED, the run's normal end. */
 static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, double t, Outcome *outcome) {
     size_t bytes = (size_t)s->n_buffer * sizeof(double);
     if (s->jacobi || s->extrapolation) { /* the snapshots only these read */
@@ -183,7 +194,8 @@ static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, doub
         gather_inputs(s, &s->components[index], source, step > 0);
         fmi2Status status = call_component(s, hooks, index, t);
         if (status >= fmi2Discard) {
-            outcome->failure = FAILURE_FMU_ERROR;
+            int ended = status == fmi2Discard && ended_simulation(&s->components[index]);
+            outcome->failure = ended ? FAILURE_TERMINATED : FAILURE_FMU_ERROR;
             outcome->failed_component = index;
             outcome->fmi_status = (int)status;
             return 0;

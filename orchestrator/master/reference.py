@@ -10,11 +10,13 @@ import time as clock
 from typing import Callable
 
 import numpy as np
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Discard, fmi2Terminated
 
 from orchestrator.master.loaded import LoadedSystem, steps_of
 from orchestrator.master.observers import (CallTimer, CrashLocation, Hooks, LimitChecker, NanProbe, Observer,
                                            Progress, Recorder)
-from orchestrator.master.result import Failure, Outcome, RecordBuffers, RunResult, ending
+from orchestrator.master.result import FMI2_ERROR, Failure, Outcome, RecordBuffers, RunResult, ending
 
 # The reference times every step: sampling saves nothing where each call costs microseconds.
 TIMED_EVERY = 1
@@ -74,10 +76,21 @@ class SteppingAlgorithm:
             values = self._inputs(k, source, step > 0)
             try:
                 self._call(k, values, t)
-            except Exception:  # fmpy raises on fmi2Discard and worse
-                outcome.failure, outcome.failed_component = Failure.FMU_ERROR, k
+            except Exception as e:  # fmpy raises on fmi2Discard and worse
+                ended = isinstance(e, FMICallException) and e.status == fmi2Discard and self._ended_simulation(k)
+                outcome.failure = Failure.TERMINATED if ended else Failure.FMU_ERROR
+                outcome.failed_component = k
+                outcome.fmi_status = e.status if isinstance(e, FMICallException) else FMI2_ERROR
                 return False
         return True
+
+    def _ended_simulation(self, k: int) -> bool:
+        """Whether component k, having answered fmi2Discard, ended the simulation (fmi2Terminated;
+        `ended_simulation` in native_loop.c)."""
+        try:
+            return self.loaded.slaves[k].getBooleanStatus(fmi2Terminated)
+        except Exception:  # noqa: BLE001 (an FMU that cannot say has not ended the simulation)
+            return False
 
 
 def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[int, int], bool] | None = None,

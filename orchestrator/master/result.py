@@ -19,7 +19,7 @@ class RunResult:
     columns: list[str]  # 'component.variable'
     time: np.ndarray  # s, one per recorded row
     values: np.ndarray  # rows x columns
-    status: str = "ok"  # ok | failed | cancelled
+    status: str = "ok"  # ok | terminated (an FMU ended the simulation) | failed | cancelled | interrupted
     reason: str = ""
     failure_time: float | None = None
     steps: int = 0
@@ -35,6 +35,11 @@ class RunResult:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def completed(self) -> bool:
+        """The run ended normally: at the stop time, or earlier because an FMU ended the simulation."""
+        return self.status in ("ok", "terminated")
 
     def frame(self) -> pd.DataFrame:
         """A DataFrame with a `time` column and one column per recorded signal."""
@@ -70,6 +75,10 @@ class Failure(IntEnum):
     NOT_FINITE = 2  # a signal became NaN or infinite
     LIMIT_LEFT = 3  # a signal left its configured limits
     CANCELLED = 4  # the progress callback asked to stop
+    TERMINATED = 5  # an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true
+
+
+FMI2_DISCARD, FMI2_ERROR = 2, 3  # fmi2Status values
 
 
 @dataclass
@@ -78,13 +87,18 @@ class Outcome:
 
     steps_done: int = 0
     failure: Failure = Failure.NONE
-    failed_component: int = -1  # for FMU_ERROR
+    failed_component: int = -1  # for FMU_ERROR and TERMINATED
+    fmi_status: int = FMI2_ERROR  # the fmi2Status of the failed call (fmi2Discard or worse), for FMU_ERROR
     failed_signal: int = -1  # buffer slot, for NOT_FINITE and LIMIT_LEFT
     failure_time: float = float("nan")  # s
 
 
-def failure_reason(kind: Failure, component: str | None, signal: str | None, time: float, detail: str = "") -> str:
+def failure_reason(kind: Failure, component: str | None, signal: str | None, time: float, detail: str = "",
+                   fmi_status: int = FMI2_ERROR) -> str:
     """The one wording of a failure, used by both masters."""
+    if kind == Failure.FMU_ERROR and fmi_status == FMI2_DISCARD:
+        return (f"{component} refused the step from t = {time:.6g} s with fmi2Discard and did not end the "
+                f"simulation (fmi2Terminated false): {detail}")
     if kind == Failure.FMU_ERROR:
         return f"{component} returned an error at t = {time:.6g} s: {detail}"
     if kind == Failure.NOT_FINITE:
@@ -93,6 +107,8 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
         return f"{signal} left its limits {detail} at t = {time:.6g} s"
     if kind == Failure.CANCELLED:
         return f"cancelled at t = {time:.6g} s"
+    if kind == Failure.TERMINATED:
+        return f"{component} ended the simulation at t = {time:.6g} s (fmi2Terminated)"
     return ""
 
 
@@ -136,13 +152,14 @@ def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[
     layout = loaded.layout
     component = signal = None
     detail = ""
-    if outcome.failure == Failure.FMU_ERROR:
+    if outcome.failure in (Failure.FMU_ERROR, Failure.TERMINATED):
         component = loaded.system.components[outcome.failed_component].name
+    if outcome.failure == Failure.FMU_ERROR:
         detail = loaded.last_error(outcome.failed_component)
     elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT):
         signal = layout.slots[outcome.failed_signal]
     if outcome.failure == Failure.LIMIT_LEFT:
         k = layout.limit_slots.index(outcome.failed_signal)
         detail = f"[{layout.limit_low[k]:g}, {layout.limit_high[k]:g}] (value {buffer[outcome.failed_signal]:.6g})"
-    status = "cancelled" if outcome.failure == Failure.CANCELLED else "failed"
-    return status, failure_reason(outcome.failure, component, signal, outcome.failure_time, detail)
+    status = {Failure.CANCELLED: "cancelled", Failure.TERMINATED: "terminated"}.get(outcome.failure, "failed")
+    return status, failure_reason(outcome.failure, component, signal, outcome.failure_time, detail, outcome.fmi_status)

@@ -2,7 +2,8 @@
 
 Everything that can be wrong with the input (config, FMUs, connections, parameters) is checked before
 the result folder is created, so bad input leaves nothing behind (exit code 2). A simulation that
-fails writes its partial time series and says why and when (exit code 1).
+fails writes its partial time series and says why and when (exit code 1). An FMU that ends the
+simulation (fmi2Terminated) ends the run normally there: the series up to then, its metrics, exit 0.
 """
 
 from __future__ import annotations
@@ -141,10 +142,12 @@ def _import_in_background(metrics: bool, started: list[threading.Thread]) -> Non
 def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
     simulated = result.time[-1] - result.time[0] if len(result.time) else 0.0
     lines = []
-    if result.ok:
-        lines.append(f"{name}: ok, {simulated:.3f} s simulated in {wall_seconds:.2f} s "
+    if result.completed:
+        lines.append(f"{name}: {result.status}, {simulated:.3f} s simulated in {wall_seconds:.2f} s "
                      f"({result.steps_per_second:,.0f} steps/s, "
                      f"{1e6 * result.loop_seconds / max(result.steps, 1):.1f} us per step)")
+        if result.reason:
+            lines.append(f"  {result.reason}: the run ends there")
     else:
         lines.append(f"{name}: {result.status} after {simulated:.3f} s simulated: {result.reason}")
     if result.timed_seconds > 0:
@@ -197,8 +200,10 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
     if interrupt.requested:
         print("interrupted (Ctrl-C) as the run ended: its results are complete and written", file=sys.stderr)
         return 130
-    if not result.ok:
+    if not result.completed:
         return 1
+    if result.status == "terminated":  # a series shorter than planned: its metrics may not be computable
+        return 0
     return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
 
 
@@ -230,12 +235,15 @@ def _metrics(prepared: PreparedRun, result: RunResult, frame: pd.DataFrame) -> t
     """The run's metrics, or None and why they were not computed."""
     if not prepared.config.metrics.enabled:
         return None, "not computed (metrics.enabled is false)"
-    if not result.ok:
+    if not result.completed:
         return None, f"not computed: the simulation did not finish ({result.reason})"
     try:
-        return evaluate(frame, prepared.config.metrics), None
+        metrics = evaluate(frame, prepared.config.metrics)
     except InputError as e:  # MetricError too: a criterion that cannot be computed on this run
         return None, f"cannot compute the metrics: {e}"
+    if result.status == "terminated":
+        metrics["over"] = f"the series up to t = {result.failure_time:.6g} s ({result.reason})"
+    return metrics, None
 
 
 def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO | None = None) -> int:
