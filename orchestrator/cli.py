@@ -3,6 +3,7 @@
     cosim build [NAME ...] [--force]     compile fmu_src/NAME into fmus/NAME.fmu (all by default)
     cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
     cosim run CONFIG [--set K=V] [--out DIR]   simulate; write DIR/{timeseries.parquet,metrics.json,config.yaml,run.json}
+                                         (CONFIG: a run config .yaml, an SSP .ssp, or one FMU .fmu)
     cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
     cosim optimize CONFIG [--out DIR] [--workers N | --scheduler tcp://H:P] [--resume] [--set K=V]
 
@@ -101,9 +102,11 @@ def parser() -> argparse.ArgumentParser:
     validate.add_argument("fmus", nargs="+", help="FMU files")
     validate.set_defaults(func=_validate)
 
-    run = sub.add_parser("run", help="run a co-simulation config (or an SSP) and write a result folder")
-    run.add_argument("config", help="run config (.yaml) or System Structure Package (.ssp)")
-    _add_set(run, "override a config value, e.g. components.susp.parameters.k_front=90000")
+    run = sub.add_parser("run", help="run a co-simulation config (or an SSP, or one FMU) and write a result folder")
+    run.add_argument("config", help="run config (.yaml), System Structure Package (.ssp), or one FMU (.fmu, "
+                                    "run with its DefaultExperiment)")
+    _add_set(run, "override a config value, e.g. components.susp.parameters.k_front=90000 (one FMU: also "
+                  "PARAMETER=VALUE)")
     run.add_argument("--out", help="result folder (default results/CONFIG_NAME)")
     run.add_argument("--force", action="store_true", help="replace an existing result folder")
     run.add_argument("--master", choices=("native", "reference"), default="native",

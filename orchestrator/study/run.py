@@ -47,12 +47,16 @@ class PreparedRun:
 
 
 def prepare(config_path: str | Path, overrides: list[str] | None = None) -> PreparedRun:
-    """Read, validate and build the system of a run config or SSP file (no FMU is instantiated)."""
+    """Read, validate and build the system of a run config, an SSP or a single FMU (no FMU is instantiated)."""
     path = Path(config_path)
     if path.suffix.lower() == ".ssp":
         from orchestrator.ssp import read_ssp
 
         config, loaded = read_ssp(path, overrides)
+    elif path.suffix.lower() == ".fmu":
+        from orchestrator.study.single_fmu import single_fmu_config
+
+        config, loaded = single_fmu_config(path, overrides)
     else:
         config, loaded = read_run_config(str(path), overrides)
     return PreparedRun(config, loaded, build_system(config, loaded), path)
