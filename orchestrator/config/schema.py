@@ -88,6 +88,7 @@ class Experiment(Strict):
 class Record(Strict):
     signals: list[str] = Field(default_factory=lambda: ["*.*"])
     decimation: int = Field(1, ge=1)
+    csv: bool = Field(False, description="also write the series as timeseries.csv (beside timeseries.parquet)")
 
 
 class SeatSignals(Strict):

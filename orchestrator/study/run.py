@@ -182,6 +182,8 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         record = run_record(prepared, result, wall, master)
         record["metrics_error"] = metrics_error
         frame.to_parquet(folder.file("timeseries.parquet"), index=False)
+        if prepared.config.record.csv:
+            write_csv(frame, folder.file("timeseries.csv"))
         folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
         folder.write_json("run.json", record)
         if prepared.config.metrics.enabled:
@@ -190,9 +192,10 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         print(line, file=stream)
     for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
         print(line, file=stream)
-    written = "timeseries.parquet, metrics.json, config.yaml, run.json" if prepared.config.metrics.enabled else \
-        "timeseries.parquet, config.yaml, run.json"
-    print(f"  written: {folder.published if folder.moved else out}/ ({written})", file=stream)
+    written = ["timeseries.parquet", "timeseries.csv" if prepared.config.record.csv else None,
+               "metrics.json" if prepared.config.metrics.enabled else None, "config.yaml", "run.json"]
+    print(f"  written: {folder.published if folder.moved else out}/ ({', '.join(filter(None, written))})",
+          file=stream)
     if folder.moved:
         print(f"error: --out {out} was taken while this run simulated (another run, or files put there); "
               f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
@@ -209,6 +212,12 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
     if result.status == "terminated":  # a series shorter than planned: its metrics may not be computable
         return 0
     return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
+
+
+def write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """The series as CSV: a header `time,component.variable,...`, one row per sample, each number
+    written so that it reads back to the same double."""
+    frame.to_csv(path, index=False, float_format=None, lineterminator="\n")
 
 
 def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> tuple[RunResult, float]:
