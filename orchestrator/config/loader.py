@@ -199,15 +199,18 @@ def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
 
 
 def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
-    """`components.*.fmu`, and String parameters written as './x' or '../x', become absolute paths
-    relative to the YAML file that wrote them (so a config works from any working directory); so do
-    the values of `slope_test.standing` written so."""
+    """`components.*.fmu`, `inputs.file`, and String parameters written as './x' or '../x', become
+    absolute paths relative to the YAML file that wrote them (so a config works from any working
+    directory); so do the values of `slope_test.standing` written so."""
     slope_test = data.get("slope_test")
     if isinstance(slope_test, dict) and isinstance(slope_test.get("standing"), dict):
         standing = slope_test["standing"]
         for name, value in standing.items():
             if isinstance(value, str) and value.startswith(("./", "../")):
                 standing[name] = str((base / value).resolve())
+    inputs = data.get("inputs")
+    if isinstance(inputs, dict) and isinstance(inputs.get("file"), str):
+        inputs["file"] = str((base / inputs["file"]).resolve())
     components = data.get("components")
     if not isinstance(components, dict):
         return
@@ -339,7 +342,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
 
 # Mappings --set may create when the files did not write them. A new last key is always allowed:
 # the schema (or, for parameters, the FMU's variables) then says whether it exists.
-_OPEN_MAPPINGS = ("parameters", "experiment", "record", "limits", "metrics", "seat")
+_OPEN_MAPPINGS = ("parameters", "experiment", "record", "limits", "metrics", "seat", "inputs")
 
 
 def apply_override(config: LoadedConfig, text: str) -> None:

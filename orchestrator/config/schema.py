@@ -91,6 +91,13 @@ class Record(Strict):
     csv: bool = Field(False, description="also write the series as timeseries.csv (beside timeseries.parquet)")
 
 
+class Inputs(Strict):
+    """A CSV time series that drives FMU inputs (see orchestrator/config/input_file.py)."""
+
+    file: str = Field(description="CSV file: a header time,component.variable,...; one row per sample, times "
+                                  "strictly increasing (relative to the YAML file that names it)")
+
+
 class SeatSignals(Strict):
     """The seat accelerations, m/s2, chassis axes; an axis left null is not measured."""
 
@@ -155,6 +162,7 @@ class RunConfig(Strict):
                                           "the target takes the source's value when the system is built; "
                                           "null unbinds a target an included file bound")
     connections: list[Connection] = Field(default_factory=list)
+    inputs: Inputs | None = Field(None, description="a CSV time series that drives FMU inputs")
     experiment: Experiment
     record: Record = Field(default_factory=Record)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)

@@ -44,6 +44,18 @@ class LoopComponent(ctypes.Structure):
     ]
 
 
+class InputTable(ctypes.Structure):
+    _fields_ = [
+        ("n_columns", c_int),
+        ("slot", POINTER(c_int)),
+        ("linear", POINTER(c_int)),
+        ("n_rows", c_long),
+        ("time", POINTER(c_double)),
+        ("values", POINTER(c_double)),
+        ("next_row", c_long),
+    ]
+
+
 class Stepping(ctypes.Structure):
     _fields_ = [
         ("n_components", c_int),
@@ -59,6 +71,7 @@ class Stepping(ctypes.Structure):
         ("buffer", POINTER(c_double)),
         ("at_step_start", POINTER(c_double)),
         ("at_previous_step", POINTER(c_double)),
+        ("inputs", POINTER(InputTable)),
     ]
 
 
@@ -121,6 +134,7 @@ class Recorder(ctypes.Structure):
 class LoopRun(ctypes.Structure):
     _fields_ = [
         ("stepping", Stepping),
+        ("inputs", InputTable),
         ("crash_location", CrashLocation),
         ("call_timer", CallTimer),
         ("limit_checker", LimitChecker),
@@ -130,7 +144,7 @@ class LoopRun(ctypes.Structure):
     ]
 
 
-MIRRORS = (LoopComponent, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
+MIRRORS = (LoopComponent, InputTable, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
 # The call timer times every TIMED_EVERY-th step: four clock reads per component and step cost
 # about 0.3 us of a 10 us step, and the steps are alike.
 TIMED_EVERY = 16
@@ -217,6 +231,14 @@ class NativeMaster:
         self.limit_high = self._array(layout.limit_high, np.float64, c_double)
         self.step_seconds = np.zeros(n)
         self.call_seconds = np.zeros(n)
+        driven, table = loaded.system.driven, loaded.system.inputs
+        self.inputs = InputTable(n_columns=len(driven))
+        if driven:
+            self.inputs.slot = self._array(layout.driven_slots, np.int32, c_int)
+            self.inputs.linear = self._array([d.linear for d in driven], np.int32, c_int)
+            self.inputs.n_rows = table.time.size
+            self.inputs.time = self._array(table.time, np.float64, c_double)
+            self.inputs.values = self._array(table.values[:, [d.column for d in driven]], np.float64, c_double)
 
     def _array(self, values, dtype, ctype):  # noqa: ANN001, ANN202
         array = np.ascontiguousarray(np.asarray(values, dtype=dtype))
@@ -239,6 +261,7 @@ class NativeMaster:
         for k, slave in enumerate(loaded.slaves):
             self.components[k].component = slave.component
         run = LoopRun()
+        run.inputs = self.inputs
         s = run.stepping
         s.n_components = len(system.components)
         s.components = self.components

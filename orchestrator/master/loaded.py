@@ -38,6 +38,7 @@ class SignalLayout:
     limit_slots: list[int]
     limit_low: list[float]
     limit_high: list[float]
+    driven_slots: list[int] = field(default_factory=list)  # the input file's columns, in system.driven order
 
 
 def signal_layout(system: System) -> SignalLayout:
@@ -61,7 +62,14 @@ def signal_layout(system: System) -> SignalLayout:
         layout.output_vrs = [vr for _, vr in outputs]
         slots += [name for name, _ in outputs]
         layouts.append(layout)
+    driven_slots = list(range(len(slots), len(slots) + len(system.driven)))
+    slots += [d.name for d in system.driven]
     slot_of = {name: k for k, name in enumerate(slots)}
+    for driven in system.driven:  # always the value at the step's start: nothing to extrapolate
+        layout = layouts[driven.component]
+        layout.input_vrs.append(driven.vr)
+        layout.input_sources.append(slot_of[driven.name])
+        layout.input_stale.append(0)
     position = {component: rank for rank, component in enumerate(system.order)}
     jacobi = system.config.experiment.master == "jacobi"
     for link in system.links:
@@ -77,7 +85,14 @@ def signal_layout(system: System) -> SignalLayout:
         limit_slots=[slot_of[name] for name, _ in limits],
         limit_low=[float(low) for _, (low, _) in limits],
         limit_high=[float(high) for _, (_, high) in limits],
+        driven_slots=driven_slots,
     )
+
+
+def drive_inputs(system: System, layout: SignalLayout, buffer: np.ndarray, t: float) -> None:
+    """The input file's values at t (s) into their slots of `buffer` (`drive_inputs` in native_loop.c)."""
+    for driven, slot in zip(system.driven, layout.driven_slots):
+        buffer[slot] = system.inputs.at(driven.column, t, driven.linear)
 
 
 class LoadedSystem:
@@ -176,6 +191,7 @@ class LoadedSystem:
                 self._set(k, name, value)
             self._call(k, "fmi2EnterInitializationMode", slave.enterInitializationMode)
         buffer = np.zeros(len(self.layout.slots))
+        self._drive(buffer, experiment.start)
         if not experiment.cross_check:
             self._settle(buffer)
         for k, slave in enumerate(self.slaves):
@@ -183,6 +199,14 @@ class LoadedSystem:
         if not experiment.cross_check:
             self._read_outputs(buffer)
         return buffer
+
+    def _drive(self, buffer: np.ndarray, t: float) -> None:
+        """The inputs the input file drives, set to its values at t (s) in initialization mode (as
+        fmpy sets its `input=` before fmi2ExitInitializationMode)."""
+        drive_inputs(self.system, self.layout, buffer, t)
+        for driven, slot in zip(self.system.driven, self.layout.driven_slots):
+            k = driven.component
+            self._call(k, "fmi2SetReal", self.slaves[k].setReal, [driven.vr], [float(buffer[slot])])
 
     def _read_outputs(self, buffer: np.ndarray) -> None:
         for k, (slave, layout) in enumerate(zip(self.slaves, self.layout.components)):

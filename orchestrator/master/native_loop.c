@@ -39,6 +39,20 @@ static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "N
 
 /* ---- what the stepping algorithm works on -------------------------------------------------------- */
 
+/* The inputs an input file drives: before each step from t, buffer[slot[j]] = column j at t, linear
+ * between the rows around t (linear[j]) or held from the last row at or before t, the first or last
+ * row's value outside the table (fmpy's Input.interpolate, in the arithmetic of InputTable.at in
+ * input_file.py). */
+typedef struct {
+    int n_columns;            /* 0: no input file */
+    const int *slot;
+    const int *linear;
+    long n_rows;
+    const double *time;       /* s, strictly increasing */
+    const double *values;     /* n_rows x n_columns */
+    long next_row;            /* working state: the first row at or after the last t */
+} InputTable;
+
 typedef struct {
     void *component;
     fmi2SetRealTYPE *set_real;
@@ -69,6 +83,7 @@ typedef struct {
     double *buffer;           /* current value of every exchanged or recorded output */
     double *at_step_start;    /* buffer at the start of the current step */
     double *at_previous_step; /* buffer at the start of the previous step */
+    InputTable *inputs;       /* set by cosim_loop_run */
 } Stepping;
 
 /* How a run ended; the observers that end a run write `failure` and `failed_signal`. */
@@ -171,6 +186,32 @@ static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int inde
     return status;
 }
 
+static int close_to(double a, double b) { return fabs(a - b) <= 1e-9 * fmax(fabs(a), fabs(b)); } /* math.isclose */
+
+static void drive_inputs(InputTable *d, double *buffer, double t) {
+    const double *time = d->time, *values = d->values;
+    long n = d->n_rows, columns = d->n_columns;
+    while (d->next_row < n && time[d->next_row] < t) d->next_row++; /* times only grow: a cursor */
+    long i0 = d->next_row;
+    for (long j = 0; j < columns; j++) {
+        double v;
+        if (n < 2 || i0 == 0) {
+            v = values[j];
+        } else if (i0 == n) {
+            v = values[(n - 1) * columns + j];
+        } else if (!d->linear[j]) {
+            long i = i0 - 1;
+            while (i + 1 < n && (time[i + 1] < t || close_to(t, time[i + 1]))) i++;
+            v = values[i * columns + j];
+        } else {
+            double w0 = (time[i0] - t) / (time[i0] - time[i0 - 1]);
+            double w1 = 1.0 - w0;
+            v = w0 * values[(i0 - 1) * columns + j] + w1 * values[i0 * columns + j];
+        }
+        buffer[d->slot[j]] = v;
+    }
+}
+
 /* Whether a component that answered fmi2Discard ended the simulation: fmi2GetBooleanStatus(fmi2Terminated)
  * succeeds and says so (FMI 2.0, section 4.2.3). Asked only after a refusal, so it costs a run nothing. */
 static int ended_simulation(const LoopComponent *c) {
@@ -184,6 +225,7 @@ static int ended_simulation(const LoopComponent *c) {
  * that ended the simulation is FAILURE_TERMINATED, the run's normal end. */
 static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, double t, Outcome *outcome) {
     size_t bytes = (size_t)s->n_buffer * sizeof(double);
+    if (s->inputs->n_columns) drive_inputs(s->inputs, s->buffer, t);
     if (s->jacobi || s->extrapolation) { /* the snapshots only these read */
         memcpy(s->at_previous_step, s->at_step_start, bytes);
         memcpy(s->at_step_start, s->buffer, bytes);
@@ -216,6 +258,7 @@ static void execute(const Stepping *s, const Observer *observers, int n_observer
     outcome->failed_component = outcome->failed_signal = -1;
     memcpy(s->at_step_start, s->buffer, bytes);
     memcpy(s->at_previous_step, s->buffer, bytes);
+    s->inputs->next_row = 0;
     NOTIFY(&hooks, run_begins, s, t);
     for (long step = 0; step < s->n_steps; step++) {
         if (!s->accumulate_time) t = s->start + (double)step * s->step;
@@ -419,6 +462,7 @@ static void recorder_step_complete(void *state, const Stepping *s, Outcome *outc
 
 typedef struct {
     Stepping stepping;
+    InputTable inputs;
     CrashLocation crash_location;
     CallTimer call_timer;
     LimitChecker limit_checker;
@@ -442,6 +486,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
          .step_complete = call_timer_step_complete, .run_ends = call_timer_run_ends},
     };
     _Static_assert(sizeof observers / sizeof observers[0] <= MAX_OBSERVERS, "raise MAX_OBSERVERS");
+    run->stepping.inputs = &run->inputs;
     execute(&run->stepping, observers, (int)(sizeof observers / sizeof observers[0]), &run->outcome);
     return run->outcome.failure;
 }
@@ -454,7 +499,7 @@ static const struct {
     {"CrashLocation", sizeof(CrashLocation)}, {"CallTimer", sizeof(CallTimer)},
     {"LimitChecker", sizeof(LimitChecker)},   {"Progress", sizeof(Progress)},
     {"Recorder", sizeof(Recorder)},           {"Outcome", sizeof(Outcome)},
-    {"LoopRun", sizeof(LoopRun)},
+    {"LoopRun", sizeof(LoopRun)},             {"InputTable", sizeof(InputTable)},
 };
 
 /* The handshake with the ctypes mirrors: the layout version, and each struct's size (0: unknown name). */

@@ -13,7 +13,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Terminated
 
-from orchestrator.master.loaded import LoadedSystem, steps_of
+from orchestrator.master.loaded import LoadedSystem, drive_inputs, steps_of
 from orchestrator.master.observers import (CallTimer, CrashLocation, Hooks, LimitChecker, NanProbe, Observer,
                                            Progress, Recorder)
 from orchestrator.master.result import FMI2_ERROR, Failure, Outcome, RecordBuffers, RunResult, ending
@@ -68,6 +68,8 @@ class SteppingAlgorithm:
 
     def step(self, step: int, t: float, outcome: Outcome) -> bool:
         """Every component from t (s) in order; False, with the FMU failure in `outcome`, when a call failed."""
+        if self.loaded.system.driven:
+            drive_inputs(self.loaded.system, self.loaded.layout, self.buffer, t)
         if self.jacobi or self.extrapolation:  # the snapshots only these read
             self.at_previous[:] = self.at_start
             self.at_start[:] = self.buffer

@@ -9,12 +9,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator.config.input_file import InputTable, read_input_file
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.schema import Connection, RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import UnpackedFmu, unpack
 from orchestrator.fmu.model_table import allowed_in
 from orchestrator.system.bindings import Key, bound_values, read_bindings
+from orchestrator.system.driven_inputs import DrivenInput, driven_inputs
 
 
 @dataclass
@@ -58,6 +60,8 @@ class System:
     config: RunConfig
     limits: dict[str, tuple[float, float]] = field(default_factory=dict)
     bindings: dict[Key, Key] = field(default_factory=dict)  # target -> source parameter
+    inputs: InputTable | None = None  # the input file's samples
+    driven: list[DrivenInput] = field(default_factory=list)  # the inputs its columns drive
 
     def index(self, name: str) -> int:
         return [c.name for c in self.components].index(name)
@@ -315,11 +319,16 @@ def _check_record_fits(config: RunConfig, loaded: LoadedConfig, n_signals: int) 
 
 
 def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
-    """Unpack the FMUs, check parameters, connections and recorded signals, derive the order."""
+    """Read the input file, unpack the FMUs, check parameters, connections, driven inputs and recorded
+    signals, derive the order."""
+    inputs = read_input_file(Path(config.inputs.file), _origin(loaded, "inputs", "file")) if config.inputs else None
     components = _components(config, loaded)
     bindings = _bind(config, loaded, components)
     links = _links(config, loaded, components)
+    driven = driven_inputs(inputs, components, {link.target_name for link in links},
+                           _origin(loaded, "inputs", "file")) if inputs else []
     order = feedthrough_order(components, links)
     recorded = _recorded(config, loaded, components)
     _check_record_fits(config, loaded, len(recorded))
-    return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings)
+    return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings,
+                  inputs, driven)
