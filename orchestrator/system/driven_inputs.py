@@ -40,9 +40,9 @@ def driven_inputs(table: InputTable, components: list, connected: set[str], wher
         inputs = [v.name for v in component.fmu.description.modelVariables if v.causality == "input"]
         variable = component.fmu.variables.get(variable_name)
         if variable is None or variable.causality != "input":
-            what = f"'{variable_name}' is a {variable.causality}" if variable is not None else \
-                f"no input '{variable_name}'"
-            raise InputError(f"{label}: {component_name} ({component.fmu.path.name}) has {what}"
+            what = f"'{variable_name}' is not an input (causality {variable.causality})" if variable is not None else \
+                f"has no input '{variable_name}'"
+            raise InputError(f"{label}: {component_name} ({component.fmu.path.name}) {what}"
                              f"{did_you_mean(variable_name, inputs)}; its inputs: {', '.join(inputs) or 'none'}")
         if variable.type != "Real":
             raise InputError(f"{label}: {name} is a {variable.type} input; an input file drives Real inputs")

@@ -1,0 +1,97 @@
+"""Input and output files: a CSV time series drives FMU inputs (`inputs: {file: ...}`, fmpy's layout
+and convention), checked before any FMU is loaded; the series can also be written as CSV
+(`record.csv: true`). The end_probe fixture FMU echoes its inputs: y = u (continuous, interpolated
+linearly) and z = w (discrete, held). The comparison with fmpy.simulate_fmu on the same input is in
+tests/test_termination.py."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from orchestrator.cli import main
+from tests.fixture_paths import FIXTURE_CONFIGS
+
+PROBE = str(FIXTURE_CONFIGS / "end_probe.yaml")  # probe: end_probe.fmu, h = 0.01 s, ends at 0.25 s
+
+
+def run(tmp_path, csv_text: str, *extra: str, master: str = "native") -> int:
+    csv = tmp_path / "drive.csv"
+    csv.write_text(csv_text)
+    return main(["run", PROBE, "--out", str(tmp_path / "out"), "--master", master, "--set", f"inputs.file={csv}",
+                 *extra])
+
+
+@pytest.mark.parametrize("master", ["native", "reference"])
+def test_an_input_file_drives_inputs_linearly_or_held_as_fmpy_does(fmus, tmp_path, master):
+    """u from (0, 0) to (0.1, 1), then 1, then to -2 at 0.2 s: linear; w 5, 6, 7: held. The FMU reads
+    the value at each step's start t_k and echoes it at t_k+1 (hand-computed reference values)."""
+    assert run(tmp_path, "time,probe.u,probe.w\n0,0,5\n0.1,1,6\n0.15,1,7\n0.2,-2,7\n", master=master) == 0
+    frame = pd.read_parquet(tmp_path / "out" / "timeseries.parquet").set_index("time")
+    y, z = frame["probe.y"], frame["probe.z"]
+    assert y.iloc[0] == 0.0 and z.iloc[0] == 5.0  # set in initialization mode at t = 0
+    assert y.iloc[6] == pytest.approx(0.5, abs=1e-15) and z.iloc[6] == 5.0  # inputs at t = 0.05 s
+    assert y.iloc[11] == pytest.approx(1.0, abs=1e-15) and z.iloc[11] == 6.0  # at t = 0.1 s: the sample
+    assert y.iloc[19] == pytest.approx(1 - 3 * 0.03 / 0.05, abs=1e-12) and z.iloc[19] == 7.0  # at t = 0.18 s
+    assert y.iloc[-1] == -2.0 and z.iloc[-1] == 7.0  # after the last sample: held
+
+
+def test_both_masters_drive_inputs_to_the_same_bits(fmus, tmp_path):
+    text = "time,probe.u,probe.w\n0,0.3,1\n0.013,1.7,2\n0.077,-0.2,3\n0.2,0.9,4\n"
+    series = []
+    for master in ("native", "reference"):
+        folder = tmp_path / master
+        folder.mkdir()
+        assert run(folder, text, master=master) == 0
+        series.append(pd.read_parquet(folder / "out" / "timeseries.parquet"))
+    assert (series[0].values == series[1].values).all()
+
+
+BAD = [
+    ("time,probe.u\n0,0\n0.2,1\n0.1,2\n", "line 4: time 0.1 s after 0.2 s on the line before; expected strictly "
+                                          "increasing times"),
+    ("time,probe.u\n0,0\n0.1,nan\n", "line 3, column 'probe.u': nan; expected a finite number"),
+    ("time,probe.u\n0,0\n0.1,fast\n", "line 3, column 'probe.u': 'fast' is not a number"),
+    ("time,probe.uu\n0,0\n", "column 'probe.uu': probe (end_probe.fmu) has no input 'uu' (did you mean 'u'?)"),
+    ("time,prob.u\n0,0\n", "column 'prob.u': unknown component 'prob' (did you mean 'probe'?)"),
+    ("time,probe.y\n0,0\n", "column 'probe.y': probe (end_probe.fmu) 'y' is not an input (causality output); its inputs: u, w"),
+    ("time,probe.u\n0,0,1\n", "line 2: 3 values; expected 2"),
+    ("time\n0\n", "line 1: only a time column"),
+]
+
+
+@pytest.mark.parametrize("text, expected", BAD, ids=[b[1][:24] for b in BAD])
+def test_a_bad_input_file_is_bad_input_naming_it_and_nothing_is_written(fmus, tmp_path, capsys, text, expected):
+    assert run(tmp_path, text) == 2
+    error = capsys.readouterr().err
+    assert str(tmp_path / "drive.csv") in error and expected in error
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_input_file_is_bad_input_naming_the_key(fmus, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", PROBE, "--out", str(out), "--set", f"inputs.file={tmp_path / 'none.csv'}"]) == 2
+    assert f"inputs.file: {tmp_path / 'none.csv'}: input file not found" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_an_input_file_is_found_beside_the_config_that_names_it(fmus, tmp_path):
+    (tmp_path / "drive.csv").write_text("time,probe.u\n0,2\n")
+    config = tmp_path / "run.yaml"
+    config.write_text(f"include: {PROBE}\ninputs: {{file: drive.csv}}\n")
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
+    assert (pd.read_parquet(tmp_path / "out" / "timeseries.parquet")["probe.y"] == 2.0).all()
+
+
+def test_the_series_can_also_be_written_as_csv_reading_back_to_the_same_numbers(fmus, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", PROBE, "--out", str(out), "--set", "record.csv=true", "--set",
+                 "components.probe.parameters.x0=0.1"]) == 0
+    assert "(timeseries.parquet, timeseries.csv, config.yaml, run.json)" in capsys.readouterr().out
+    parquet, csv = pd.read_parquet(out / "timeseries.parquet"), pd.read_csv(out / "timeseries.csv")
+    assert list(csv.columns) == list(parquet.columns) == ["time", "probe.y", "probe.x", "probe.z", "probe.clock"]
+    assert np.array_equal(csv.to_numpy(), parquet.to_numpy())
+    assert "timeseries.csv" in json.loads((out / ".cosim-result").read_text())["files"]
