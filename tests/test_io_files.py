@@ -95,3 +95,10 @@ def test_the_series_can_also_be_written_as_csv_reading_back_to_the_same_numbers(
     assert list(csv.columns) == list(parquet.columns) == ["time", "probe.y", "probe.x", "probe.z", "probe.clock"]
     assert np.array_equal(csv.to_numpy(), parquet.to_numpy())
     assert "timeseries.csv" in json.loads((out / ".cosim-result").read_text())["files"]
+
+
+def test_a_configuration_with_an_input_file_is_not_exported_as_an_ssp_without_it(fmus, tmp_path, capsys):
+    (tmp_path / "drive.csv").write_text("time,probe.u\n0,2\n")
+    assert main(["export-ssp", PROBE, str(tmp_path / "x.ssp"), "--set", f"inputs.file={tmp_path / 'drive.csv'}"]) == 2
+    assert "inputs.file: an input file cannot be carried in an SSP" in capsys.readouterr().err
+    assert not (tmp_path / "x.ssp").exists()

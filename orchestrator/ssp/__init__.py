@@ -34,6 +34,9 @@ def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[st
                force: bool = False) -> Path:
     """Write the run configuration `config_path` (with `--set` overrides) as an SSP 1.0 package."""
     config, loaded = read_run_config(str(config_path), overrides)
+    if config.inputs is not None:
+        raise InputError(f"{loaded.where(('inputs', 'file'))}: an input file cannot be carried in an SSP; "
+                         "export the configuration without it (--set inputs=null)")
     system = build_system(config, loaded)  # every FMU, parameter, connection and signal checked
     out = Path(out_path)
     check_target(out, force)
