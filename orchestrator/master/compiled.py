@@ -22,7 +22,7 @@ from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
-LAYOUT_VERSION = 2  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
+LAYOUT_VERSION = 3  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
 
 
@@ -32,6 +32,7 @@ class LoopComponent(ctypes.Structure):
         ("set_real", c_void_p),
         ("get_real", c_void_p),
         ("do_step", c_void_p),
+        ("get_boolean_status", c_void_p),
         ("n_inputs", c_int),
         ("input_vr", POINTER(c_uint)),
         ("input_source", POINTER(c_int)),
@@ -40,6 +41,18 @@ class LoopComponent(ctypes.Structure):
         ("n_outputs", c_int),
         ("output_vr", POINTER(c_uint)),
         ("output_offset", c_int),
+    ]
+
+
+class InputTable(ctypes.Structure):
+    _fields_ = [
+        ("n_columns", c_int),
+        ("slot", POINTER(c_int)),
+        ("linear", POINTER(c_int)),
+        ("n_rows", c_long),
+        ("time", POINTER(c_double)),
+        ("values", POINTER(c_double)),
+        ("next_row", c_long),
     ]
 
 
@@ -58,6 +71,7 @@ class Stepping(ctypes.Structure):
         ("buffer", POINTER(c_double)),
         ("at_step_start", POINTER(c_double)),
         ("at_previous_step", POINTER(c_double)),
+        ("inputs", POINTER(InputTable)),
     ]
 
 
@@ -120,6 +134,7 @@ class Recorder(ctypes.Structure):
 class LoopRun(ctypes.Structure):
     _fields_ = [
         ("stepping", Stepping),
+        ("inputs", InputTable),
         ("crash_location", CrashLocation),
         ("call_timer", CallTimer),
         ("limit_checker", LimitChecker),
@@ -129,7 +144,7 @@ class LoopRun(ctypes.Structure):
     ]
 
 
-MIRRORS = (LoopComponent, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
+MIRRORS = (LoopComponent, InputTable, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
 # The call timer times every TIMED_EVERY-th step: four clock reads per component and step cost
 # about 0.3 us of a 10 us step, and the steps are alike.
 TIMED_EVERY = 16
@@ -200,6 +215,7 @@ class NativeMaster:
             c.set_real = _function_address(slave, "fmi2SetReal")
             c.get_real = _function_address(slave, "fmi2GetReal")
             c.do_step = _function_address(slave, "fmi2DoStep")
+            c.get_boolean_status = _function_address(slave, "fmi2GetBooleanStatus")
             c.n_inputs = len(component.input_vrs)
             c.input_vr = self._array(component.input_vrs, np.uint32, c_uint)
             c.input_source = self._array(component.input_sources, np.int32, c_int)
@@ -215,6 +231,14 @@ class NativeMaster:
         self.limit_high = self._array(layout.limit_high, np.float64, c_double)
         self.step_seconds = np.zeros(n)
         self.call_seconds = np.zeros(n)
+        driven, table = loaded.system.driven, loaded.system.inputs
+        self.inputs = InputTable(n_columns=len(driven))
+        if driven:
+            self.inputs.slot = self._array(layout.driven_slots, np.int32, c_int)
+            self.inputs.linear = self._array([d.linear for d in driven], np.int32, c_int)
+            self.inputs.n_rows = table.time.size
+            self.inputs.time = self._array(table.time, np.float64, c_double)
+            self.inputs.values = self._array(table.values[:, [d.column for d in driven]], np.float64, c_double)
 
     def _array(self, values, dtype, ctype):  # noqa: ANN001, ANN202
         array = np.ascontiguousarray(np.asarray(values, dtype=dtype))
@@ -237,6 +261,7 @@ class NativeMaster:
         for k, slave in enumerate(loaded.slaves):
             self.components[k].component = slave.component
         run = LoopRun()
+        run.inputs = self.inputs
         s = run.stepping
         s.n_components = len(system.components)
         s.components = self.components
@@ -274,7 +299,7 @@ class NativeMaster:
         n_rows = run.recorder.rows_written
         c = run.outcome
         outcome = RunOutcome(steps_done=c.steps_done, failure=Failure(c.failure), failed_component=c.failed_component,
-                             failed_signal=c.failed_signal, failure_time=c.failure_time)
+                             fmi_status=c.fmi_status, failed_signal=c.failed_signal, failure_time=c.failure_time)
         result = RunResult(
             columns=[s.name for s in system.recorded],
             time=into.record_time[:n_rows].copy(),

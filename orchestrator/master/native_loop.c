@@ -21,7 +21,7 @@
 
 #define EXPORT __attribute__((visibility("default")))
 
-#define LAYOUT_VERSION 2
+#define LAYOUT_VERSION 3
 
 /* Why a run ended early; the Python IntEnum `Failure` (result.py) is checked against these names. */
 typedef enum {
@@ -30,19 +30,35 @@ typedef enum {
     FAILURE_NOT_FINITE, /* a signal became NaN or infinite */
     FAILURE_LIMIT_LEFT, /* a signal left its configured limits */
     FAILURE_CANCELLED,  /* the progress callback asked to stop */
+    FAILURE_TERMINATED, /* an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true */
     FAILURE_KINDS
 } Failure;
 
 static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "NOT_FINITE", "LIMIT_LEFT",
-                                                         "CANCELLED"};
+                                                         "CANCELLED", "TERMINATED"};
 
 /* ---- what the stepping algorithm works on -------------------------------------------------------- */
+
+/* The inputs an input file drives: before each step from t, buffer[slot[j]] = column j at t, linear
+ * between the rows around t (linear[j]) or held from the last row at or before t, the first or last
+ * row's value outside the table (fmpy's Input.interpolate, in the arithmetic of InputTable.at in
+ * input_file.py). */
+typedef struct {
+    int n_columns;            /* 0: no input file */
+    const int *slot;
+    const int *linear;
+    long n_rows;
+    const double *time;       /* s, strictly increasing */
+    const double *values;     /* n_rows x n_columns */
+    long next_row;            /* working state: the first row at or after the last t */
+} InputTable;
 
 typedef struct {
     void *component;
     fmi2SetRealTYPE *set_real;
     fmi2GetRealTYPE *get_real;
     fmi2DoStepTYPE *do_step;
+    fmi2GetBooleanStatusTYPE *get_boolean_status;
     int n_inputs;
     const fmi2ValueReference *input_vr;
     const int *input_source;  /* buffer index feeding each input */
@@ -67,14 +83,15 @@ typedef struct {
     double *buffer;           /* current value of every exchanged or recorded output */
     double *at_step_start;    /* buffer at the start of the current step */
     double *at_previous_step; /* buffer at the start of the previous step */
+    InputTable *inputs;       /* set by cosim_loop_run */
 } Stepping;
 
 /* How a run ended; the observers that end a run write `failure` and `failed_signal`. */
 typedef struct {
     long steps_done;
     int failure;              /* a Failure */
-    int failed_component;     /* for FAILURE_FMU_ERROR */
-    int fmi_status;           /* for FAILURE_FMU_ERROR */
+    int failed_component;     /* for FAILURE_FMU_ERROR and FAILURE_TERMINATED */
+    int fmi_status;           /* for FAILURE_FMU_ERROR and FAILURE_TERMINATED */
     int failed_signal;        /* buffer index, for FAILURE_NOT_FINITE and FAILURE_LIMIT_LEFT */
     double failure_time;      /* s */
     double loop_seconds;      /* wall time of the whole loop */
@@ -169,10 +186,46 @@ static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int inde
     return status;
 }
 
+static int close_to(double a, double b) { return fabs(a - b) <= 1e-9 * fmax(fabs(a), fabs(b)); } /* math.isclose */
+
+static void drive_inputs(InputTable *d, double *buffer, double t) {
+    const double *time = d->time, *values = d->values;
+    long n = d->n_rows, columns = d->n_columns;
+    while (d->next_row < n && time[d->next_row] < t) d->next_row++; /* times only grow: a cursor */
+    long i0 = d->next_row;
+    for (long j = 0; j < columns; j++) {
+        double v;
+        if (n < 2 || i0 == 0) {
+            v = values[j];
+        } else if (i0 == n) {
+            v = values[(n - 1) * columns + j];
+        } else if (!d->linear[j]) {
+            long i = i0 - 1;
+            while (i + 1 < n && (time[i + 1] < t || close_to(t, time[i + 1]))) i++;
+            v = values[i * columns + j];
+        } else {
+            double w0 = (time[i0] - t) / (time[i0] - time[i0 - 1]);
+            double w1 = 1.0 - w0;
+            v = w0 * values[(i0 - 1) * columns + j] + w1 * values[i0 * columns + j];
+        }
+        buffer[d->slot[j]] = v;
+    }
+}
+
+/* Whether a component that answered fmi2Discard ended the simulation: fmi2GetBooleanStatus(fmi2Terminated)
+ * succeeds and says so (FMI 2.0, section 4.2.3). Asked only after a refusal, so it costs a run nothing. */
+static int ended_simulation(const LoopComponent *c) {
+    fmi2Boolean terminated = fmi2False;
+    return c->get_boolean_status && c->get_boolean_status(c->component, fmi2Terminated, &terminated) == fmi2OK &&
+           terminated;
+}
+
 /* One communication step from t: every component in order. 0, with the FMU failure in `outcome`,
- * when a call returned fmi2Discard or worse (a step not done ends a fixed-step run too). */
+ * when a call returned fmi2Discard or worse (a step not done ends a fixed-step run too); a component
+ * that ended the simulation is FAILURE_TERMINATED, the run's normal end. */
 static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, double t, Outcome *outcome) {
     size_t bytes = (size_t)s->n_buffer * sizeof(double);
+    if (s->inputs->n_columns) drive_inputs(s->inputs, s->buffer, t);
     if (s->jacobi || s->extrapolation) { /* the snapshots only these read */
         memcpy(s->at_previous_step, s->at_step_start, bytes);
         memcpy(s->at_step_start, s->buffer, bytes);
@@ -183,7 +236,8 @@ static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, doub
         gather_inputs(s, &s->components[index], source, step > 0);
         fmi2Status status = call_component(s, hooks, index, t);
         if (status >= fmi2Discard) {
-            outcome->failure = FAILURE_FMU_ERROR;
+            int ended = status == fmi2Discard && ended_simulation(&s->components[index]);
+            outcome->failure = ended ? FAILURE_TERMINATED : FAILURE_FMU_ERROR;
             outcome->failed_component = index;
             outcome->fmi_status = (int)status;
             return 0;
@@ -204,6 +258,7 @@ static void execute(const Stepping *s, const Observer *observers, int n_observer
     outcome->failed_component = outcome->failed_signal = -1;
     memcpy(s->at_step_start, s->buffer, bytes);
     memcpy(s->at_previous_step, s->buffer, bytes);
+    s->inputs->next_row = 0;
     NOTIFY(&hooks, run_begins, s, t);
     for (long step = 0; step < s->n_steps; step++) {
         if (!s->accumulate_time) t = s->start + (double)step * s->step;
@@ -407,6 +462,7 @@ static void recorder_step_complete(void *state, const Stepping *s, Outcome *outc
 
 typedef struct {
     Stepping stepping;
+    InputTable inputs;
     CrashLocation crash_location;
     CallTimer call_timer;
     LimitChecker limit_checker;
@@ -430,6 +486,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
          .step_complete = call_timer_step_complete, .run_ends = call_timer_run_ends},
     };
     _Static_assert(sizeof observers / sizeof observers[0] <= MAX_OBSERVERS, "raise MAX_OBSERVERS");
+    run->stepping.inputs = &run->inputs;
     execute(&run->stepping, observers, (int)(sizeof observers / sizeof observers[0]), &run->outcome);
     return run->outcome.failure;
 }
@@ -442,7 +499,7 @@ static const struct {
     {"CrashLocation", sizeof(CrashLocation)}, {"CallTimer", sizeof(CallTimer)},
     {"LimitChecker", sizeof(LimitChecker)},   {"Progress", sizeof(Progress)},
     {"Recorder", sizeof(Recorder)},           {"Outcome", sizeof(Outcome)},
-    {"LoopRun", sizeof(LoopRun)},
+    {"LoopRun", sizeof(LoopRun)},             {"InputTable", sizeof(InputTable)},
 };
 
 /* The handshake with the ctypes mirrors: the layout version, and each struct's size (0: unknown name). */

@@ -2,7 +2,8 @@
 
 Everything that can be wrong with the input (config, FMUs, connections, parameters) is checked before
 the result folder is created, so bad input leaves nothing behind (exit code 2). A simulation that
-fails writes its partial time series and says why and when (exit code 1).
+fails writes its partial time series and says why and when (exit code 1). An FMU that ends the
+simulation (fmi2Terminated) ends the run normally there: the series up to then, its metrics, exit 0.
 """
 
 from __future__ import annotations
@@ -46,12 +47,16 @@ class PreparedRun:
 
 
 def prepare(config_path: str | Path, overrides: list[str] | None = None) -> PreparedRun:
-    """Read, validate and build the system of a run config or SSP file (no FMU is instantiated)."""
+    """Read, validate and build the system of a run config, an SSP or a single FMU (no FMU is instantiated)."""
     path = Path(config_path)
     if path.suffix.lower() == ".ssp":
         from orchestrator.ssp import read_ssp
 
         config, loaded = read_ssp(path, overrides)
+    elif path.suffix.lower() == ".fmu":
+        from orchestrator.study.single_fmu import single_fmu_config
+
+        config, loaded = single_fmu_config(path, overrides)
     else:
         config, loaded = read_run_config(str(path), overrides)
     return PreparedRun(config, loaded, build_system(config, loaded), path)
@@ -142,10 +147,12 @@ def _import_in_background(metrics: bool, started: list[threading.Thread]) -> Non
 def summary(name: str, result: RunResult, wall_seconds: float) -> list[str]:
     simulated = result.time[-1] - result.time[0] if len(result.time) else 0.0
     lines = []
-    if result.ok:
-        lines.append(f"{name}: ok, {simulated:.3f} s simulated in {wall_seconds:.2f} s "
+    if result.completed:
+        lines.append(f"{name}: {result.status}, {simulated:.3f} s simulated in {wall_seconds:.2f} s "
                      f"({result.steps_per_second:,.0f} steps/s, "
                      f"{1e6 * result.loop_seconds / max(result.steps, 1):.1f} us per step)")
+        if result.reason:
+            lines.append(f"  {result.reason}: the run ends there")
     else:
         lines.append(f"{name}: {result.status} after {simulated:.3f} s simulated: {result.reason}")
     if result.timed_seconds > 0:
@@ -178,6 +185,8 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         record = run_record(prepared, result, wall, master)
         record["metrics_error"] = metrics_error
         frame.to_parquet(folder.file("timeseries.parquet"), index=False)
+        if prepared.config.record.csv:
+            write_csv(frame, folder.file("timeseries.csv"))
         folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
         folder.write_json("run.json", record)
         if prepared.config.metrics.enabled:
@@ -190,9 +199,10 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
               file=stream)
     for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
         print(line, file=stream)
-    written = "timeseries.parquet, metrics.json, config.yaml, run.json" if prepared.config.metrics.enabled else \
-        "timeseries.parquet, config.yaml, run.json"
-    print(f"  written: {folder.published if folder.moved else out}/ ({written})", file=stream)
+    written = ["timeseries.parquet", "timeseries.csv" if prepared.config.record.csv else None,
+               "metrics.json" if prepared.config.metrics.enabled else None, "config.yaml", "run.json"]
+    print(f"  written: {folder.published if folder.moved else out}/ ({', '.join(filter(None, written))})",
+          file=stream)
     if folder.moved:
         print(f"error: --out {out} was taken while this run simulated (another run, or files put there); "
               f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
@@ -205,9 +215,17 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
         print(f"interrupted ({interrupt.description}) as the run ended: its results are complete and written",
               file=sys.stderr)
         return interrupt.exit_code
-    if not result.ok:
+    if not result.completed:
         return 1
+    if result.status == "terminated":  # a series shorter than planned: its metrics may not be computable
+        return 0
     return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
+
+
+def write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """The series as CSV: a header `time,component.variable,...`, one row per sample, each number
+    written so that it reads back to the same double."""
+    frame.to_csv(path, index=False, float_format=None, lineterminator="\n")
 
 
 def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> tuple[RunResult, float]:
@@ -238,12 +256,15 @@ def _metrics(prepared: PreparedRun, result: RunResult, frame: pd.DataFrame) -> t
     """The run's metrics, or None and why they were not computed."""
     if not prepared.config.metrics.enabled:
         return None, "not computed (metrics.enabled is false)"
-    if not result.ok:
+    if not result.completed:
         return None, f"not computed: the simulation did not finish ({result.reason})"
     try:
-        return evaluate(frame, prepared.config.metrics), None
+        metrics = evaluate(frame, prepared.config.metrics)
     except InputError as e:  # MetricError too: a criterion that cannot be computed on this run
         return None, f"cannot compute the metrics: {e}"
+    if result.status == "terminated":
+        metrics["over"] = f"the series up to t = {result.failure_time:.6g} s ({result.reason})"
+    return metrics, None
 
 
 def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO | None = None) -> int:
