@@ -114,7 +114,9 @@ def test_the_object_model_reads_and_writes_the_same_bytes(exported: Path) -> Non
     assert len(ssd.system.connections) == 132 and ssd.default_experiment.stop == 60.0
     (binding,) = ssd.system.parameter_bindings
     assert binding.source == "resources/parameters.ssv"
-    assert [a.type for a in ssd.all_annotations()] == ["org.forestry-cosim.experiment"]
+    assert [a.type for a in ssd.all_annotations()] == ["com.opensimulationplatform", "org.forestry-cosim.experiment"]
+    assert ssd.master_step_size == 1e-3  # from the OSP annotation, as libcosim reads it
+    assert not package.notices.lines()  # nothing of our own package is ignored
     with zipfile.ZipFile(exported) as zf:
         assert ssd_xml(ssd) == zf.read("SystemStructure.ssd")
         assert ssv_xml(binding.parameter_set) == zf.read("resources/parameters.ssv")
@@ -194,6 +196,9 @@ def test_an_ssp_made_elsewhere(exported: Path, tmp_path: Path) -> None:
     ET.SubElement(root, _q(SSD_NS, "DefaultExperiment"), {"stopTime": "0.1"})
     system = root.find(_q(SSD_NS, "System"))
     system.remove(system.find(_q(SSD_NS, "ParameterBindings")))
+    for component in system.iter(_q(SSD_NS, "Component")):
+        for bindings in component.findall(_q(SSD_NS, "ParameterBindings")):
+            component.remove(bindings)
     annotations = ET.SubElement(system, _q(SSD_NS, "Annotations"))
     annotation = ET.SubElement(annotations, _q(SSC_NS, "Annotation"), {"type": "com.example.master"})
     ET.SubElement(annotation, "{urn:example}FixedStepMaster", {"stepSize": "0.002"})

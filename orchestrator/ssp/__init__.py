@@ -2,6 +2,7 @@
 
     export_ssp("configs/runs/passive_iso_f.yaml", "passive.ssp")    # cosim export-ssp CONFIG OUT.ssp
     config, loaded = read_ssp("passive.ssp", ["experiment.stop=1"])  # cosim run passive.ssp
+    read_ssp("unpacked/") or read_ssp("unpacked/SystemStructure.ssd")  # an SSD folder, a bare .ssd
 
     model.py    the SSD as objects (system, components, connectors, connections, parameter
                 bindings and values, units, default experiment, annotations)
@@ -14,8 +15,9 @@ See docs/ssp.md for what is read, written and refused.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from orchestrator.config.loader import LoadedConfig, apply_override
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
@@ -23,11 +25,19 @@ from orchestrator.errors import InputError, reading
 from orchestrator.fmu.archive import refuse_unless_regular_file
 from orchestrator.ssp.convert import description_of, run_config_data
 from orchestrator.ssp.model import SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS
-from orchestrator.ssp.read import read_package
+from orchestrator.ssp.read import SSD_SUFFIX, read_package
 from orchestrator.ssp.write import check_target, write_package
 from orchestrator.system import build_system
 
-__all__ = ["SSC_NS", "SSD_NS", "SSV_NS", "export_ssp", "read_ssp"]
+__all__ = ["SSC_NS", "SSD_NS", "SSV_NS", "export_ssp", "is_ssp", "read_ssp"]
+SSP_SUFFIX = ".ssp"
+
+
+def is_ssp(path: str | Path) -> bool:
+    """Whether `path` names an SSP to read: an .ssp archive, a .ssd file, or a folder (an unpacked
+    SSP; `read_ssp` says so if it holds no SystemStructure.ssd)."""
+    path = Path(path)
+    return path.suffix.lower() in (SSP_SUFFIX, SSD_SUFFIX) or path.is_dir()
 
 
 def export_ssp(config_path: str | Path, out_path: str | Path, overrides: list[str] | None = None,
@@ -54,19 +64,27 @@ def _origins(data: dict[str, Any], origin: str) -> dict[tuple[str, ...], str]:
     return origins
 
 
-def read_ssp(path: str | Path, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
-    """Read an SSP as a run configuration; `overrides` are `--set KEY=VALUE` as for a YAML file."""
-    refuse_unless_regular_file(Path(path), "SSP file")
+def read_ssp(path: str | Path, overrides: list[str] | None = None,
+             warnings: TextIO | None = None) -> tuple[RunConfig, LoadedConfig]:
+    """Read an SSP (an .ssp archive, an unpacked SSD folder or a bare .ssd) as a run configuration;
+    `overrides` are `--set KEY=VALUE` as for a YAML file. What the reader ignored or read leniently
+    is written to `warnings` (default stderr), one line per kind."""
+    if not Path(path).is_dir():
+        refuse_unless_regular_file(Path(path), "SSP file")
     path = Path(path).resolve()
     try:
         with reading(str(path)):
-            data = run_config_data(read_package(path))
+            package = read_package(path)
+            data = run_config_data(package)
     except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check foresaw
         raise InputError(f"{path}: malformed System Structure Package ({type(e).__name__}: {e})") from None
+    for line in package.notices.lines():
+        print(f"warning: {line}", file=warnings or sys.stderr)
     loaded = LoadedConfig(data, path, _origins(data, str(path)))
     for override in overrides or []:
         apply_override(loaded, override)
     if loaded.data["experiment"].get("stop") is None:
-        raise InputError(f"{path}: {SSD_MEMBER}: DefaultExperiment has no stopTime; "
+        raise InputError(f"{path}{': ' + SSD_MEMBER if path.suffix.lower() != SSD_SUFFIX else ''}: "
+                         "DefaultExperiment has no stopTime; "
                          "give one with --set experiment.stop=T")
     return parse_run_config(loaded), loaded

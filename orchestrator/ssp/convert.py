@@ -1,10 +1,13 @@
 """Between the SSD objects and cosim's run configuration.
 
-Exporting, a built system becomes one ssd:System: a Component per FMU, its connectors, the
-connections (wheel `*` expanded), one parameter binding to resources/parameters.ssv, and a default
-experiment whose annotation of type "org.forestry-cosim.experiment" carries, as JSON, what SSP 1.0
-has no place for (step, master, extrapolation, initialization, cross_check, limits, record,
-metrics, the description and the run's `seed`).
+Exporting, a built system becomes one ssd:System: a Component per FMU, its connectors and an inline
+parameter binding of its parameters (which ecospy and libcosim apply), the connections (wheel `*`
+expanded), a system-level binding of every parameter as COMPONENT.VARIABLE in
+resources/parameters.ssv (the parameter set fmpy's simulate_ssp takes), and a default experiment
+with two annotations: the Open Simulation Platform's fixed-step algorithm (the step, as libcosim
+reads it) and "org.forestry-cosim.experiment", which carries, as JSON, what SSP 1.0 has no place for
+(step, master, extrapolation, initialization, cross_check, limits, record, metrics, the
+description and the run's `seed`).
 
 Importing, an SSD becomes the plain data a YAML run config gives, so `--set` and every later check
 work on it as on a YAML file.
@@ -21,20 +24,21 @@ from xml.etree import ElementTree as ET
 from orchestrator.config.schema import RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.ssp.model import (
-    Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
-    System, SystemStructureDescription, Unit,
+    COSIM_ANNOTATION_TYPE, COSIM_NS, OSP_ANNOTATION_TYPE, OSP_NS, Annotation, Component, Connection, Connector,
+    DefaultExperiment, Parameter, ParameterBinding, ParameterSet, System, SystemStructureDescription, Unit,
 )
 from orchestrator.ssp.read import Package
 from orchestrator.system import System as BuiltSystem
 
-COSIM_NS = "https://github.com/forestry-cosim/ssp-annotation/1"
-ANNOTATION_TYPE = "org.forestry-cosim.experiment"
+ANNOTATION_TYPE = COSIM_ANNOTATION_TYPE
+PARAMETER_SET_NAME = "parameters"  # every set's name: ecospy merges the components' sets of one name
 ANNOTATION_FORMAT = 1  # the layout of the annotation's JSON this module writes and reads
 _ANNOTATION_KEYS = ("format", "description", "seed", "seeded_components", "experiment", "record", "metrics")
 SSV_MEMBER = "resources/parameters.ssv"
 DEFAULT_STEP = 1e-3  # s, when the SSD says nothing about the communication step
 
 ET.register_namespace("cosim", COSIM_NS)
+ET.register_namespace("osp", OSP_NS)
 
 _BASE_UNITS = {  # symbol -> SI base exponents
     "kg": {"kg": 1}, "g": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "A": {"A": 1},
@@ -97,19 +101,33 @@ def _connectors(component, connected_inputs: set[str], units: dict[str, Unit]) -
     return connectors
 
 
-def _parameters(system: BuiltSystem, files: dict[str, Path]) -> ParameterSet:
-    """Every configured parameter as COMPONENT.VARIABLE; a String naming a file becomes the package
-    member "resources/files/COMPONENT.VARIABLE/NAME" that `files` maps to the file."""
+def _parameters(component, files: dict[str, Path]) -> ParameterSet:  # noqa: ANN001 (a built Component)
+    """A component's configured parameters by variable name; a String naming a file becomes the
+    package member "resources/files/COMPONENT.VARIABLE/NAME" that `files` maps to the file."""
     parameters = []
-    for component in system.components:
-        for name, value in component.parameters.items():
-            kind = _fmu_kind(component.variable(name))
-            if kind == "String" and value and Path(value).is_absolute() and Path(value).is_file():
-                member = f"resources/files/{component.name}.{name}/{Path(value).name}"
-                files[member] = Path(value)
-                value = member
-            parameters.append(Parameter(f"{component.name}.{name}", kind, value))
-    return ParameterSet("parameters", parameters)
+    for name, value in component.parameters.items():
+        kind = _fmu_kind(component.variable(name))
+        if kind == "String" and value and Path(value).is_absolute() and Path(value).is_file():
+            member = f"resources/files/{component.name}.{name}/{Path(value).name}"
+            files[member] = Path(value)
+            value = member
+        parameters.append(Parameter(name, kind, value))
+    return ParameterSet(PARAMETER_SET_NAME, parameters)
+
+
+def _system_parameters(components: list[Component]) -> ParameterSet:
+    """The components' parameters as one set, each named COMPONENT.VARIABLE."""
+    return ParameterSet(PARAMETER_SET_NAME, [
+        Parameter(f"{component.name}.{parameter.name}", parameter.type, parameter.value)
+        for component in components for binding in component.parameter_bindings
+        for parameter in binding.parameter_set.parameters])
+
+
+def _osp_step_annotation(step: float) -> Annotation:
+    """The step as the Open Simulation Platform writes it, which libcosim reads."""
+    algorithm = ET.Element(f"{{{OSP_NS}}}Algorithm")
+    ET.SubElement(algorithm, f"{{{OSP_NS}}}FixedStepAlgorithm", {"baseStepSize": repr(float(step))})
+    return Annotation(OSP_ANNOTATION_TYPE, algorithm)
 
 
 def _experiment_annotation(config: RunConfig, system: BuiltSystem) -> Annotation:
@@ -143,19 +161,23 @@ def description_of(config: RunConfig, system: BuiltSystem, name: str
     connected_inputs = {link.target_name for link in system.links}
     units: dict[str, Unit] = {}
     files: dict[str, Path] = {}
-    components = [Component(c.name, f"resources/{c.name}.fmu", _connectors(c, connected_inputs, units))
-                  for c in system.components]
+    components = []
+    for c in system.components:
+        parameters = _parameters(c, files)
+        components.append(Component(c.name, f"resources/{c.name}.fmu", _connectors(c, connected_inputs, units),
+                                     [ParameterBinding(parameters)] if parameters.parameters else []))
     connections = []
     for link in system.links:
         start_element, _, start_connector = link.source_name.partition(".")
         end_element, _, end_connector = link.target_name.partition(".")
         connections.append(Connection(start_element, start_connector, end_element, end_connector))
-    binding = ParameterBinding(_parameters(system, files), source=SSV_MEMBER)
+    binding = ParameterBinding(_system_parameters(components), source=SSV_MEMBER)
     ssd = SystemStructureDescription(
         name, System("system", config.description, components, connections, [binding]),
         generation_tool="forestry-cosim", units=[units[unit] for unit in sorted(units)],
         default_experiment=DefaultExperiment(config.experiment.start, config.experiment.stop,
-                                             [_experiment_annotation(config, system)]))
+                                             [_osp_step_annotation(config.experiment.step),
+                                              _experiment_annotation(config, system)]))
     resources = [(component.source, c.fmu.path) for component, c in zip(components, system.components)]
     return ssd, resources + sorted(files.items())
 
@@ -175,7 +197,9 @@ def _value(package: Package, parameter: Parameter) -> Any:
 
 def _component_parameters(package: Package) -> dict[str, dict[str, Any]]:
     """Component name -> variable -> value: the components' own bindings in order (a later one
-    overrides an earlier), then the system's, which take precedence."""
+    overrides an earlier), then the system's, which take precedence (with a notice where they
+    change a component's own value: tools that apply only the components' bindings, as ecospy and
+    libcosim do, would run the other value)."""
     values: dict[str, dict[str, Any]] = {}
     for component in package.ssd.system.elements:
         values[component.name] = {}
@@ -185,7 +209,13 @@ def _component_parameters(package: Package) -> dict[str, dict[str, Any]]:
     for binding in package.ssd.system.parameter_bindings:
         for parameter in binding.parameter_set.parameters:
             element, _, variable = (binding.prefix + parameter.name).partition(".")
-            values[element][variable] = _value(package, parameter)
+            value = _value(package, parameter)
+            own = values[element].get(variable, value)
+            if own != value:
+                package.notices.add("override", f"{package.path}: the system's parameter binding sets "
+                                    f"{element}.{variable} = {value!r} over the component's own {own!r} (SSP: the "
+                                    "system's binding wins; ecospy and libcosim apply the component's)")
+            values[element][variable] = value
     return values
 
 
@@ -235,6 +265,10 @@ def _apply_our_annotation(ours: dict, data: dict[str, Any], package: Package) ->
     unknown = set(ours.get("experiment", {})) - set(data["experiment"])
     if unknown:
         raise InputError(f"{package.path}: annotation {ANNOTATION_TYPE}: unknown experiment key(s) {sorted(unknown)}")
+    step, described = ours.get("experiment", {}).get("step"), package.ssd.master_step_size
+    if step is not None and described is not None and step != described:
+        raise InputError(f"{package.path}: annotation {ANNOTATION_TYPE}: experiment step {step!r} s differs from "
+                         f"the master step {described!r} s the SSD's other annotation gives; expected one step")
     data["experiment"].update(ours.get("experiment", {}))
     data["record"].update(ours.get("record", {}))
     data["description"] = ours.get("description", data["description"])

@@ -20,6 +20,10 @@ SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 FMU_TYPE = "application/x-fmu-sharedlibrary"  # the one component type cosim runs
 SSV_TYPE = "application/x-ssp-parameter-set"  # the one parameter binding type cosim reads
 SSD_MEMBER = "SystemStructure.ssd"  # the package member holding the SSD
+COSIM_NS = "https://github.com/forestry-cosim/ssp-annotation/1"
+COSIM_ANNOTATION_TYPE = "org.forestry-cosim.experiment"  # cosim's own: what SSP 1.0 has no place for
+OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+OSP_ANNOTATION_TYPE = "com.opensimulationplatform"  # the Open Simulation Platform's (libcosim's)
 
 ValueType = Literal["Real", "Integer", "Boolean", "String"]
 
@@ -127,8 +131,9 @@ class DefaultExperiment:
 
 @dataclass
 class SystemStructureDescription:
-    """An SSD. `master_step_size` (s) is read only: the step of a fixed-step master that another
-    tool described (SSP 1.1 SimulationInformation or an annotation); SSP 1.0 has no element for it."""
+    """An SSD. `master_step_size` (s) is read only: the step of the fixed-step master its annotations
+    describe (the Open Simulation Platform's FixedStepAlgorithm, an SSP 1.1 SimulationInformation or
+    another tool's FixedStepMaster); SSP 1.0 has no element for it."""
 
     name: str
     system: System

@@ -1,16 +1,22 @@
-"""Read an SSP archive (a zip holding SystemStructure.ssd) into the objects of `ssp.model`.
+"""Read an SSP into the objects of `ssp.model`: an archive (a zip holding SystemStructure.ssd), an
+unpacked SSD folder, or a bare .ssd file whose references are relative to its folder.
 
-The archive is someone else's: it is extracted once per process, safely (no absolute paths, `..`
-or links, and no more than the unpacked-size limit), into a temporary folder removed at exit.
-References to members must be relative and stay inside the package. Every refusal is an
-InputError naming the package, the member, the element and, for a value, the attribute and text.
+An archive is someone else's: it is extracted once per process, safely (no absolute paths, `..`
+or links, and no more than the unpacked-size limit), into a temporary folder removed at exit, and
+its references must stay inside it. A folder or a .ssd is the user's own files, like a YAML run
+config: its references are relative paths and may lead out of the folder. The reader is lenient
+where other tools are (SSP prefixes without their namespace declaration; annotations it does not
+know), noting once for each kind what it ignored; it refuses what would change the system it runs.
+Every refusal is an InputError naming the input, the member, the element and, for a value, the
+attribute and text.
 """
 
 from __future__ import annotations
 
+import re
 import zipfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
@@ -18,24 +24,58 @@ from xml.etree import ElementTree as ET
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import extract_once
 from orchestrator.ssp.model import (
-    FMU_TYPE, SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS, SSV_TYPE, Annotation, Component, Connection, Connector,
-    DefaultExperiment, Parameter, ParameterBinding, ParameterSet, System, SystemStructureDescription, Unit,
+    COSIM_ANNOTATION_TYPE, FMU_TYPE, OSP_ANNOTATION_TYPE, OSP_NS, SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS, SSV_TYPE,
+    Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
+    System, SystemStructureDescription, Unit,
 )
 
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 SUPPORTED_SSD_VERSIONS = ("1.0",)  # the SSP standard versions whose SSD this reader knows
+SSD_SUFFIX = ".ssd"
+
+
+@dataclass
+class Notices:
+    """What the reader ignored or read leniently: the first message of each kind, and how often
+    that kind came up."""
+
+    first: dict[str, str] = field(default_factory=dict)
+    count: dict[str, int] = field(default_factory=dict)
+
+    def add(self, kind: str, message: str) -> None:
+        self.first.setdefault(kind, message)
+        self.count[kind] = self.count.get(kind, 0) + 1
+
+    def lines(self) -> list[str]:
+        """One line per kind, in the order first met."""
+        return [message + (f" (and {self.count[kind] - 1} more like it)" if self.count[kind] > 1 else "")
+                for kind, message in self.first.items()]
+
+
+@dataclass
+class _Source:
+    """Where an SSD is read from: the folder its references are relative to, the SSD's file name in
+    it, and whether references must stay inside (an archive)."""
+
+    label: str  # what messages name first: the archive or folder, or a bare .ssd's folder
+    directory: Path
+    ssd_name: str
+    contained: bool
+    notices: Notices = field(default_factory=Notices)
 
 
 @dataclass
 class Package:
-    """An SSP read: its SSD and the folder it was extracted to."""
+    """An SSP read: its SSD, the folder its references are relative to, and what the reader ignored or
+    read leniently."""
 
     path: Path
     directory: Path
     ssd: SystemStructureDescription
+    notices: Notices = field(default_factory=Notices)
 
     def file(self, uri: str) -> Path:
-        """The extracted file a (checked) relative URI of the SSD names."""
+        """The file a (checked) relative URI of the SSD names."""
         return self.directory / _member_name(uri)
 
 
@@ -43,56 +83,98 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
 
 
-def _extract(path: Path) -> Path:
+def _source(path: Path) -> _Source:
+    """An archive extracted, an SSD folder or a bare .ssd, checked to hold its SSD."""
+    if path.is_dir():
+        if not (path / SSD_MEMBER).is_file():
+            raise InputError(f"{path}: a folder without {SSD_MEMBER}; expected an unpacked SSP (a folder holding "
+                             f"{SSD_MEMBER} and its resources), an .ssp archive or an {SSD_SUFFIX} file")
+        return _Source(str(path), path, SSD_MEMBER, contained=False)
+    if path.suffix.lower() == SSD_SUFFIX:
+        return _Source(str(path.parent), path.parent, path.name, contained=False)
     if not zipfile.is_zipfile(path):
         raise InputError(f"{path}: not an SSP (not a valid zip archive)")
-    return extract_once(path, f"ssp-{path.stem}-")
+    return _Source(str(path), extract_once(path, f"ssp-{path.stem}-"), SSD_MEMBER, contained=True)
 
 
-def _parse_xml(ssp: Path, directory: Path, member: str) -> ET.Element:
-    """A member's XML root; expat refuses entity expansion bombs as unreadable XML."""
-    file = directory / member
+_KNOWN_PREFIXES = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS}  # as SSP and OSP write them
+_PROLOG = re.compile(rb"\A(?:\xef\xbb\xbf)?(?:\s|<\?.*?\?>|<!--.*?-->|<!DOCTYPE[^>]*>)*<[\w.:-]+", re.DOTALL)
+
+
+def _declare_known_prefixes(data: bytes) -> tuple[bytes, list[str]] | None:
+    """The document with the declarations of the known prefixes (ssd, ssc, ssv, osp) it uses but
+    does not declare added to its root element, and those prefixes; None if it has none such."""
+    used = {m.decode() for m in re.findall(rb"</?(ssd|ssc|ssv|osp):", data)}
+    declared = {m.decode() for m in re.findall(rb"xmlns:(ssd|ssc|ssv|osp)\s*=", data)}
+    missing = sorted(used - declared)
+    root = _PROLOG.match(data)
+    if not missing or root is None:
+        return None
+    declarations = "".join(f' xmlns:{prefix}="{_KNOWN_PREFIXES[prefix]}"' for prefix in missing).encode()
+    return data[:root.end()] + declarations + data[root.end():], missing
+
+
+def _parse_xml(src: _Source, member: str) -> ET.Element:
+    """A member's XML root; expat refuses entity expansion bombs as unreadable XML. The SSP and OSP
+    prefixes used without their namespace declaration (which tools that match prefixes, not
+    namespaces, accept) are read as those namespaces, with a notice."""
+    file = src.directory / member
+    label = f"{src.label}: {member}"
     if not file.is_file():
-        raise InputError(f"{ssp}: the package has no {member}")
+        raise InputError(f"{src.label}: the package has no {member}")
+    data = file.read_bytes()
     try:
-        return ET.parse(file).getroot()
+        return ET.fromstring(data)
     except ET.ParseError as e:
-        raise InputError(f"{ssp}: {member} is not readable XML: {e}") from None
+        error = e
+    repaired = _declare_known_prefixes(data) if "unbound prefix" in str(error) else None
+    if repaired is not None:
+        try:
+            root = ET.fromstring(repaired[0])
+        except ET.ParseError:
+            pass
+        else:
+            src.notices.add("namespace", f"{label}: the prefix(es) {', '.join(p + ':' for p in repaired[1])} are "
+                            "used without their xmlns declaration; read as the SSP 1.0 (and OSP) namespaces")
+            return root
+    raise InputError(f"{label} is not readable XML: {error}") from None
 
 
 def _member_name(uri: str) -> str:
     return unquote(urlparse(uri).path).replace("\\", "/")
 
 
-def _member(ssp: Path, directory: Path, uri: str, where: str) -> str:
-    """A relative URI inside the package -> its member name, checked to exist."""
+def _member(src: _Source, uri: str, where: str) -> str:
+    """A relative URI -> its file name relative to the SSD's folder, checked to exist (and, in an
+    archive, to stay inside it)."""
     parsed = urlparse(uri)
     if parsed.scheme or parsed.netloc:
-        raise InputError(f"{ssp}: {where}: source '{uri}' is not a file inside the package "
+        raise InputError(f"{src.label}: {where}: source '{uri}' is not a file inside the package "
                          "(only relative references are supported)")
     path = PurePosixPath(_member_name(uri))
-    if path.is_absolute() or ".." in path.parts:
-        raise InputError(f"{ssp}: {where}: source '{uri}' leaves the package")
-    if not (directory / path).is_file():
-        raise InputError(f"{ssp}: {where}: '{_member_name(uri)}' is not in the package")
+    if path.is_absolute() or (src.contained and ".." in path.parts):
+        raise InputError(f"{src.label}: {where}: source '{uri}' leaves the package")
+    if not (src.directory / path).is_file():
+        raise InputError(f"{src.label}: {where}: '{_member_name(uri)}' is not in the package" if src.contained else
+                         f"{src.label}: {where}: '{_member_name(uri)}' not found (in {src.directory})")
     return str(path)
 
 
-def _refuse_unsupported(ssp: Path, system: ET.Element) -> None:
+def _refuse_unsupported(src: _Source, system: ET.Element) -> None:
     name = system.get("name")
     elements = system.find(_q(SSD_NS, "Elements"))
     for child in (elements if elements is not None else []):
         if child.tag == _q(SSD_NS, "System"):
-            raise InputError(f"{ssp}: system '{name}' contains the nested system '{child.get('name')}'; "
+            raise InputError(f"{src.label}: system '{name}' contains the nested system '{child.get('name')}'; "
                              "nested systems are not supported (flatten the SSD into one system)")
         if child.tag == _q(SSD_NS, "SignalDictionaryReference"):
-            raise InputError(f"{ssp}: system '{name}': signal dictionary reference '{child.get('name')}' "
+            raise InputError(f"{src.label}: system '{name}': signal dictionary reference '{child.get('name')}' "
                              "is not supported")
     if system.find(_q(SSD_NS, "SignalDictionaries")) is not None:
-        raise InputError(f"{ssp}: system '{name}': signal dictionaries are not supported")
+        raise InputError(f"{src.label}: system '{name}': signal dictionaries are not supported")
 
 
-def _parameter(ssp: Path, where: str, parameter: ET.Element) -> Parameter:
+def _parameter(src: _Source, where: str, parameter: ET.Element) -> Parameter:
     name = parameter.get("name", "")
     for kind in _VALUE_TYPES:
         entry = parameter.find(_q(SSV_NS, kind))
@@ -100,7 +182,7 @@ def _parameter(ssp: Path, where: str, parameter: ET.Element) -> Parameter:
             continue
         raw = entry.get("value")
         if raw is None:
-            raise InputError(f"{ssp}: {where}: ssv:{kind} has no value")
+            raise InputError(f"{src.label}: {where}: ssv:{kind} has no value")
         try:
             if kind == "Real":
                 return Parameter(name, kind, float(raw.replace("INF", "inf")))
@@ -111,11 +193,11 @@ def _parameter(ssp: Path, where: str, parameter: ET.Element) -> Parameter:
                     raise ValueError(raw)
                 return Parameter(name, kind, raw.strip() in ("true", "1"))
         except ValueError:
-            raise InputError(f"{ssp}: {where}: '{raw}' is not a valid {kind}") from None
+            raise InputError(f"{src.label}: {where}: '{raw}' is not a valid {kind}") from None
         if kind == "String":
             return Parameter(name, kind, raw)
-        raise InputError(f"{ssp}: {where}: {kind} parameter values are not supported")
-    raise InputError(f"{ssp}: {where}: no value (expected ssv:Real, Integer, Boolean or String)")
+        raise InputError(f"{src.label}: {where}: {kind} parameter values are not supported")
+    raise InputError(f"{src.label}: {where}: no value (expected ssv:Real, Integer, Boolean or String)")
 
 
 @dataclass
@@ -127,40 +209,40 @@ class _Binding:
     origin: str  # where the set was read, for messages
     parameter_set: ET.Element
 
-    def read(self, ssp: Path, check_name: Callable[[str, str], None] | None = None) -> ParameterBinding:
+    def read(self, src: _Source, check_name: Callable[[str, str], None] | None = None) -> ParameterBinding:
         """The binding with its values; `check_name(full name, origin)` may refuse a parameter first."""
         values = ParameterSet(self.parameter_set.get("name", ""), version=self.parameter_set.get("version", "1.0"))
         for parameter in self.parameter_set.iter(_q(SSV_NS, "Parameter")):
             full = self.prefix + parameter.get("name", "")
             if check_name is not None:
                 check_name(full, self.origin)
-            values.parameters.append(_parameter(ssp, f"{self.origin}: parameter '{full}'", parameter))
+            values.parameters.append(_parameter(src, f"{self.origin}: parameter '{full}'", parameter))
         return ParameterBinding(values, self.source, self.prefix)
 
 
-def _bindings(ssp: Path, directory: Path, element: ET.Element, where: str) -> list[_Binding]:
+def _bindings(src: _Source, element: ET.Element, where: str) -> list[_Binding]:
     """Every parameter binding of `element`, in order, its parameter set found (inline or a member)."""
     found = []
     for k, binding in enumerate(element.findall(f"{_q(SSD_NS, 'ParameterBindings')}/{_q(SSD_NS, 'ParameterBinding')}")):
         label = f"{where} ParameterBinding {k}"
         kind = binding.get("type", SSV_TYPE)
         if kind != SSV_TYPE:
-            raise InputError(f"{ssp}: {label}: parameter source type '{kind}' is not supported")
+            raise InputError(f"{src.label}: {label}: parameter source type '{kind}' is not supported")
         if binding.get("sourceBase", "SSD") != "SSD":
-            raise InputError(f"{ssp}: {label}: sourceBase='{binding.get('sourceBase')}' is not supported")
+            raise InputError(f"{src.label}: {label}: sourceBase='{binding.get('sourceBase')}' is not supported")
         if binding.find(_q(SSD_NS, "ParameterMapping")) is not None:
-            raise InputError(f"{ssp}: {label}: parameter mappings are not supported")
+            raise InputError(f"{src.label}: {label}: parameter mappings are not supported")
         source = binding.get("source")
         if source:
-            origin = _member(ssp, directory, source, label)
-            parameter_set = _parse_xml(ssp, directory, origin)
+            origin = _member(src, source, label)
+            parameter_set = _parse_xml(src, origin)
         else:
             parameter_set = binding.find(f"{_q(SSD_NS, 'ParameterValues')}/{_q(SSV_NS, 'ParameterSet')}")
-            origin = f"{SSD_MEMBER} ({label}, inline)"
+            origin = f"{src.ssd_name} ({label}, inline)"
             if parameter_set is None:
-                raise InputError(f"{ssp}: {label}: neither a source nor inline ssv:ParameterSet")
+                raise InputError(f"{src.label}: {label}: neither a source nor inline ssv:ParameterSet")
         if parameter_set.tag != _q(SSV_NS, "ParameterSet"):
-            raise InputError(f"{ssp}: {origin}: expected an ssv:ParameterSet, found {parameter_set.tag}")
+            raise InputError(f"{src.label}: {origin}: expected an ssv:ParameterSet, found {parameter_set.tag}")
         found.append(_Binding(binding.get("prefix", ""), source or None, origin, parameter_set))
     return found
 
@@ -181,40 +263,43 @@ def _connectors(element: ET.Element) -> list[Connector]:
     return connectors
 
 
-def _components(ssp: Path, directory: Path, system: ET.Element) -> list[Component]:
+def _components(src: _Source, system: ET.Element) -> list[Component]:
     components: dict[str, Component] = {}
     for element in system.iterfind(f"{_q(SSD_NS, 'Elements')}/{_q(SSD_NS, 'Component')}"):
         name = element.get("name", "")
-        where = f"{SSD_MEMBER}: Component '{name}'"
+        where = f"{src.ssd_name}: Component '{name}'"
         if name in components:
-            raise InputError(f"{ssp}: {where}: a second component of that name")
+            raise InputError(f"{src.label}: {where}: a second component of that name")
         kind = element.get("type", FMU_TYPE)
         if kind != FMU_TYPE:
-            raise InputError(f"{ssp}: {where}: type '{kind}' is not supported (only FMUs, {FMU_TYPE})")
+            raise InputError(f"{src.label}: {where}: type '{kind}' is not supported (only FMUs, {FMU_TYPE})")
+        if element.get("implementation", "any") not in ("any", "CoSimulation"):
+            raise InputError(f"{src.label}: {where}: implementation=\"{element.get('implementation')}\" is not "
+                             "supported; cosim runs FMUs as co-simulation (implementation \"CoSimulation\" or \"any\")")
         source = element.get("source")
         if not source:
-            raise InputError(f"{ssp}: {where}: no source")
-        _member(ssp, directory, source, where)
-        bindings = [binding.read(ssp) for binding in _bindings(ssp, directory, element, where)]
+            raise InputError(f"{src.label}: {where}: no source")
+        _member(src, source, where)
+        bindings = [binding.read(src) for binding in _bindings(src, element, where)]
         components[name] = Component(name, source, _connectors(element), bindings, _annotations(element))
     if not components:
-        raise InputError(f"{ssp}: {SSD_MEMBER}: the system has no components")
+        raise InputError(f"{src.label}: {src.ssd_name}: the system has no components")
     return list(components.values())
 
 
-def _system_bindings(ssp: Path, directory: Path, system: ET.Element, names: list[str]) -> list[ParameterBinding]:
+def _system_bindings(src: _Source, system: ET.Element, names: list[str]) -> list[ParameterBinding]:
     """The system's own bindings, each parameter named COMPONENT.VARIABLE of a component in `names`."""
     def check_name(full: str, origin: str) -> None:
         element, dot, _ = full.partition(".")
         if not dot or element not in names:
-            raise InputError(f"{ssp}: {origin}: parameter '{full}' names no component "
+            raise InputError(f"{src.label}: {origin}: parameter '{full}' names no component "
                              f"{did_you_mean(element, names)}; expected COMPONENT.VARIABLE with "
                              f"COMPONENT one of {', '.join(names)}")
 
-    return [binding.read(ssp, check_name) for binding in _bindings(ssp, directory, system, f"{SSD_MEMBER}: System")]
+    return [binding.read(src, check_name) for binding in _bindings(src, system, f"{src.ssd_name}: System")]
 
 
-def _attribute_number(ssp: Path, where: str, element: ET.Element, name: str, default: float) -> float:
+def _attribute_number(src: _Source, where: str, element: ET.Element, name: str, default: float) -> float:
     """A numeric XML attribute, or InputError naming the element, the attribute and its value."""
     raw = element.get(name)
     if raw is None:
@@ -222,24 +307,24 @@ def _attribute_number(ssp: Path, where: str, element: ET.Element, name: str, def
     try:
         return float(raw)
     except ValueError:
-        raise InputError(f"{ssp}: {where}: {name}=\"{raw}\" is not a number") from None
+        raise InputError(f"{src.label}: {where}: {name}=\"{raw}\" is not a number") from None
 
 
-def _connections(ssp: Path, system: ET.Element, names: list[str]) -> list[Connection]:
+def _connections(src: _Source, system: ET.Element, names: list[str]) -> list[Connection]:
     connections = []
     for k, connection in enumerate(system.iterfind(f"{_q(SSD_NS, 'Connections')}/{_q(SSD_NS, 'Connection')}")):
-        where = f"{SSD_MEMBER}: Connection {k}"
+        where = f"{src.ssd_name}: Connection {k}"
         ends = []
         for side in ("start", "end"):
             element, connector = connection.get(f"{side}Element"), connection.get(f"{side}Connector")
             if element is None:
-                raise InputError(f"{ssp}: {where}: {side}Connector '{connector}' is a connector of the system "
+                raise InputError(f"{src.label}: {where}: {side}Connector '{connector}' is a connector of the system "
                                  "itself; only connections between components are supported")
             if element not in names:
-                raise InputError(f"{ssp}: {where}: {side}Element '{element}' is not a component of the "
+                raise InputError(f"{src.label}: {where}: {side}Element '{element}' is not a component of the "
                                  f"system{did_you_mean(element, names)}; components: {', '.join(names)}")
             if not connector:
-                raise InputError(f"{ssp}: {where}: no {side}Connector")
+                raise InputError(f"{src.label}: {where}: no {side}Connector")
             ends.append((element, connector))
         arrow = f"{'.'.join(ends[0])} -> {'.'.join(ends[1])}"
         for child in connection:
@@ -247,11 +332,11 @@ def _connections(ssp: Path, system: ET.Element, names: list[str]) -> list[Connec
             if tag in _CONNECTION_DECORATIONS:
                 continue
             if tag == "LinearTransformation":
-                if (_attribute_number(ssp, f"{where}: LinearTransformation", child, "factor", 1.0) != 1.0
-                        or _attribute_number(ssp, f"{where}: LinearTransformation", child, "offset", 0.0) != 0.0):
-                    raise InputError(f"{ssp}: {where}: {arrow}: linear transformations are not supported")
+                if (_attribute_number(src, f"{where}: LinearTransformation", child, "factor", 1.0) != 1.0
+                        or _attribute_number(src, f"{where}: LinearTransformation", child, "offset", 0.0) != 0.0):
+                    raise InputError(f"{src.label}: {where}: {arrow}: linear transformations are not supported")
                 continue
-            raise InputError(f"{ssp}: {where}: {arrow}: <{_prefixed(child)}> is not supported (cosim passes a "
+            raise InputError(f"{src.label}: {where}: {arrow}: <{_prefixed(child)}> is not supported (cosim passes a "
                              "connection's value unchanged; supported inside ssd:Connection: "
                              f"{', '.join(_CONNECTION_DECORATIONS)} and a LinearTransformation with factor 1 "
                              "and offset 0)")
@@ -261,7 +346,7 @@ def _connections(ssp: Path, system: ET.Element, names: list[str]) -> list[Connec
 
 # Children of ssd:Connection that do not change the value passed (drawing and tool data).
 _CONNECTION_DECORATIONS = ("ConnectionGeometry", "Annotations")
-_PREFIXES = {SSD_NS: "ssd", SSC_NS: "ssc", SSV_NS: "ssv"}
+_PREFIXES = {SSD_NS: "ssd", SSC_NS: "ssc", SSV_NS: "ssv", OSP_NS: "osp"}
 
 
 def _local_name(element: ET.Element) -> str:
@@ -275,7 +360,7 @@ def _prefixed(element: ET.Element) -> str:
     return f"{prefix}:{_local_name(element)}" if prefix else str(element.tag)
 
 
-def _check_units(ssp: Path, ssd: SystemStructureDescription) -> None:
+def _check_units(src: _Source, ssd: SystemStructureDescription) -> None:
     """Each connector's unit is one the SSD defines, and the two ends of a connection have the same
     unit (cosim converts nothing; a connection between different units would need it)."""
     defined = {unit.name: unit for unit in ssd.units}
@@ -284,7 +369,7 @@ def _check_units(ssp: Path, ssd: SystemStructureDescription) -> None:
         for connector in component.connectors:
             if connector.unit is not None and connector.unit not in defined:
                 raise InputError(
-                    f"{ssp}: {SSD_MEMBER}: Component '{component.name}' Connector '{connector.name}': unit "
+                    f"{src.label}: {src.ssd_name}: Component '{component.name}' Connector '{connector.name}': unit "
                     f"\"{connector.unit}\" is not defined in ssd:Units (or not as numbers)"
                     f"{did_you_mean(connector.unit, defined)}; defined: {', '.join(defined) or 'none'}")
             units[(component.name, connector.name)] = connector.unit
@@ -293,7 +378,7 @@ def _check_units(ssp: Path, ssd: SystemStructureDescription) -> None:
         end = units.get((connection.end_element, connection.end_connector))
         if start is not None and end is not None and _in_base_units(defined[start]) != _in_base_units(defined[end]):
             raise InputError(
-                f"{ssp}: {SSD_MEMBER}: Connection {k}: {connection.start_element}.{connection.start_connector} "
+                f"{src.label}: {src.ssd_name}: Connection {k}: {connection.start_element}.{connection.start_connector} "
                 f"[{start}] -> {connection.end_element}.{connection.end_connector} [{end}]: the units differ; "
                 "unit conversion is not supported (connect connectors of the same unit)")
 
@@ -302,7 +387,7 @@ def _in_base_units(unit: Unit) -> tuple:
     return tuple(sorted(unit.exponents.items())), unit.factor, unit.offset
 
 
-def _default_experiment(ssp: Path, root: ET.Element) -> DefaultExperiment | None:
+def _default_experiment(src: _Source, root: ET.Element) -> DefaultExperiment | None:
     default = root.find(_q(SSD_NS, "DefaultExperiment"))
     if default is None:
         return None
@@ -310,15 +395,16 @@ def _default_experiment(ssp: Path, root: ET.Element) -> DefaultExperiment | None
         start = float(default.get("startTime", "0"))
         stop = float(default.get("stopTime")) if default.get("stopTime") is not None else None
     except ValueError:
-        raise InputError(f"{ssp}: {SSD_MEMBER}: DefaultExperiment: startTime/stopTime is not a number") from None
+        raise InputError(f"{src.label}: {src.ssd_name}: DefaultExperiment: startTime/stopTime is not a number") from None
     return DefaultExperiment(start, stop, _annotations(default))
 
 
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
-def _units(root: ET.Element) -> list[Unit]:
-    """The units defined; cosim takes units from the FMUs, so a unit that is not numbers is left out."""
+def _units(src: _Source, root: ET.Element) -> list[Unit]:
+    """The units defined; cosim takes units from the FMUs, so a unit that is not numbers is left out
+    (with a notice; a connector of that unit is then refused as of an undefined unit)."""
     units = []
     for unit in root.findall(f"{_q(SSD_NS, 'Units')}/{_q(SSC_NS, 'Unit')}"):
         base = unit.find(_q(SSC_NS, "BaseUnit"))
@@ -328,48 +414,148 @@ def _units(root: ET.Element) -> list[Unit]:
             units.append(Unit(unit.get("name", ""), exponents, float(attributes.get("factor", 1.0)),
                               float(attributes.get("offset", 0.0))))
         except ValueError:
-            continue
+            src.notices.add("unit", f"{src.label}: {src.ssd_name}: ssc:Unit '{unit.get('name', '')}': its "
+                            "ssc:BaseUnit is not numbers; the unit is ignored")
     return units
 
 
-def _master_step_size(root: ET.Element) -> float | None:
-    """A fixed-step master's stepSize anywhere in the SSD (SSP 1.1 SimulationInformation or a tool's
-    annotation), in any namespace; the first that is a number."""
+# ---- annotations: what cosim reads, ignores or refuses ----------------------------------------------
+
+_MASTER_STEPS = {"FixedStepMaster": "stepSize", "FixedStepAlgorithm": "baseStepSize"}  # element -> its step
+_IGNORED_OSP_ATTRIBUTES = {"numWorkerThreads": "cosim steps the FMUs in one thread; the results are the same"}
+_DRAWING = ("ElementGeometry", "ConnectionGeometry", "ConnectorGeometry", "GraphicalElements")
+
+
+def _located_annotations(ssd: SystemStructureDescription) -> list[tuple[str, Annotation]]:
+    located = [(f"Component '{c.name}'", a) for c in ssd.system.elements for a in c.annotations]
+    located += [("System", a) for a in ssd.system.annotations]
+    if ssd.default_experiment is not None:
+        located += [("DefaultExperiment", a) for a in ssd.default_experiment.annotations]
+    return located + [("SystemStructureDescription", a) for a in ssd.annotations]
+
+
+def _refuse_master(src: _Source, where: str, annotation: Annotation, element: ET.Element) -> None:
+    raise InputError(f"{src.label}: {src.ssd_name}: {where}: annotation '{annotation.type}': <{_prefixed(element)}> "
+                     "describes a co-simulation master cosim does not run, which would change the results "
+                     "(cosim runs a fixed-step master: give its step as an osp:FixedStepAlgorithm baseStepSize "
+                     "or a FixedStepMaster stepSize, or remove the annotation)")
+
+
+def _step_of(src: _Source, where: str, annotation: Annotation, element: ET.Element) -> float:
+    attribute = _MASTER_STEPS[_local_name(element)]
+    step = _attribute_number(src, f"{src.ssd_name}: {where}: annotation '{annotation.type}': "
+                             f"<{_prefixed(element)}>", element, attribute, float("nan"))
+    if not step > 0:
+        raise InputError(f"{src.label}: {src.ssd_name}: {where}: annotation '{annotation.type}': "
+                         f"<{_prefixed(element)}> {attribute}=\"{element.get(attribute)}\"; expected a step > 0 s")
+    return step
+
+
+def _osp_annotation(src: _Source, where: str, annotation: Annotation, steps: list[tuple[float, str]],
+                    hints: list[tuple[float, str]]) -> None:
+    """The Open Simulation Platform's annotation (as libcosim reads it): on the DefaultExperiment an
+    osp:Algorithm holding one osp:FixedStepAlgorithm (baseStepSize, s), on a component an
+    osp:StepSizeHint (value, s: that component steps at that multiple of the base step)."""
+    content = annotation.content
+    kind = _local_name(content)
+    if kind in ("Algorithm", "SimulationInformation"):
+        for algorithm in content:
+            if _local_name(algorithm) != "FixedStepAlgorithm":
+                _refuse_master(src, where, annotation, algorithm)
+            steps.append((_step_of(src, where, annotation, algorithm), f"{where} osp:FixedStepAlgorithm"))
+            for name, value in algorithm.attrib.items():
+                if name != "baseStepSize":
+                    reason = _IGNORED_OSP_ATTRIBUTES.get(name, "cosim does not know it")
+                    src.notices.add(f"osp:{name}", f"{src.label}: {src.ssd_name}: {where}: osp:FixedStepAlgorithm "
+                                    f"{name}=\"{value}\" ignored ({reason})")
+    elif kind == "StepSizeHint":
+        hint = _attribute_number(src, f"{src.ssd_name}: {where}: osp:StepSizeHint", content, "value", float("nan"))
+        hints.append((hint, where))
+    else:
+        src.notices.add(f"osp:{kind}", f"{src.label}: {src.ssd_name}: {where}: annotation "
+                        f"'{annotation.type}' <{_prefixed(content)}> ignored (cosim does not know it)")
+
+
+def _master_step_size(src: _Source, ssd: SystemStructureDescription) -> float | None:
+    """The fixed-step master's step (s) the annotations give, checking what else they say: ours is
+    read later (convert); the OSP's gives the step and per-component step hints; in any other a
+    FixedStepMaster stepSize (SSP 1.1 SimulationInformation, OMSimulator) gives it too. An element
+    that names another master (`...Master`, `...Algorithm`) would change the results and is
+    refused; anything else only adds to the system (drawings, tool settings) and is ignored with a
+    notice per annotation type."""
+    steps: list[tuple[float, str]] = []
+    hints: list[tuple[float, str]] = []
+    for where, annotation in _located_annotations(ssd):
+        if annotation.type == COSIM_ANNOTATION_TYPE:
+            continue
+        if annotation.content is None:
+            src.notices.add(f"annotation:{annotation.type}", f"{src.label}: {src.ssd_name}: {where}: "
+                            f"annotation '{annotation.type}' is empty; ignored")
+        elif annotation.type == OSP_ANNOTATION_TYPE:
+            _osp_annotation(src, where, annotation, steps, hints)
+        else:
+            read_step = False
+            for element in annotation.content.iter():
+                name = _local_name(element)
+                if name in _MASTER_STEPS:
+                    steps.append((_step_of(src, where, annotation, element), f"{where} {_prefixed(element)}"))
+                    read_step = True
+                elif name.endswith(("Master", "Algorithm")):
+                    _refuse_master(src, where, annotation, element)
+            src.notices.add(f"annotation:{annotation.type}", f"{src.label}: {src.ssd_name}: {where}: annotation "
+                            f"'{annotation.type}' (<{_prefixed(annotation.content)}>) "
+                            + ("read for its master step only; the rest is ignored" if read_step else
+                               "is not one cosim knows; ignored (it describes no master, so it only adds to the "
+                               "system)"))
+    if len({step for step, _ in steps}) > 1:
+        (a, at), (b, bt) = steps[0], next(s for s in steps if s[0] != steps[0][0])
+        raise InputError(f"{src.label}: {src.ssd_name}: two master steps: {a:g} s ({at}) and {b:g} s ({bt}); "
+                         "expected one")
+    step = steps[0][0] if steps else None
+    for hint, where in hints:
+        if hint != step:
+            raise InputError(f"{src.label}: {src.ssd_name}: {where}: osp:StepSizeHint value=\"{hint:g}\" s differs "
+                             f"from the master's step ({'none given' if step is None else f'{step:g} s'}); cosim "
+                             "steps every component at the master's step (a component stepping at its own rate "
+                             "would change the results)")
+    return step
+
+
+def _note_drawings(src: _Source, root: ET.Element) -> None:
     for node in root.iter():
-        if isinstance(node.tag, str) and node.tag.rsplit("}", 1)[-1] == "FixedStepMaster":
-            try:
-                return float(node.get("stepSize", ""))
-            except ValueError:
-                continue
-    return None
+        if isinstance(node.tag, str) and _local_name(node) in _DRAWING:
+            src.notices.add("drawing", f"{src.label}: {src.ssd_name}: <{_prefixed(node)}> ignored (drawing "
+                            "information)")
 
 
 def read_package(path: Path) -> Package:
-    """The SSP at `path` extracted and its SSD read; InputError for anything the model cannot hold."""
-    directory = _extract(path)
-    root = _parse_xml(path, directory, SSD_MEMBER)
+    """The SSP at `path` (an .ssp archive, an unpacked SSD folder or a bare .ssd file) read;
+    InputError for anything the model cannot hold or that would change the system."""
+    src = _source(path)
+    root = _parse_xml(src, src.ssd_name)
     if root.tag != _q(SSD_NS, "SystemStructureDescription"):
-        raise InputError(f"{path}: {SSD_MEMBER}: the root element is {root.tag}, expected "
+        raise InputError(f"{src.label}: {src.ssd_name}: the root element is {root.tag}, expected "
                          f"ssd:SystemStructureDescription ({SSD_NS})")
     version = root.get("version")
     if version not in SUPPORTED_SSD_VERSIONS:
-        raise InputError(f"{path}: {SSD_MEMBER}: ssd:SystemStructureDescription version=\"{version}\" is not "
+        raise InputError(f"{src.label}: {src.ssd_name}: ssd:SystemStructureDescription version=\"{version}\" is not "
                          f"supported; cosim reads SSP {', '.join(SUPPORTED_SSD_VERSIONS)}" if version is not None else
-                         f"{path}: {SSD_MEMBER}: ssd:SystemStructureDescription has no version attribute; "
+                         f"{src.label}: {src.ssd_name}: ssd:SystemStructureDescription has no version attribute; "
                          "expected version=\"1.0\"")
     element = root.find(_q(SSD_NS, "System"))
     if element is None:
-        raise InputError(f"{path}: {SSD_MEMBER}: no ssd:System")
-    _refuse_unsupported(path, element)
-    components = _components(path, directory, element)
+        raise InputError(f"{src.label}: {src.ssd_name}: no ssd:System")
+    _refuse_unsupported(src, element)
+    components = _components(src, element)
     names = [component.name for component in components]
     system = System(element.get("name", ""), element.get("description", ""), components,
-                    parameter_bindings=_system_bindings(path, directory, element, names))
-    system.connections = _connections(path, element, names)
+                    parameter_bindings=_system_bindings(src, element, names))
+    system.connections = _connections(src, element, names)
     system.annotations = _annotations(element)
     ssd = SystemStructureDescription(
         root.get("name", ""), system, root.get("version", ""), root.get("generationTool"),
-        units=_units(root), default_experiment=_default_experiment(path, root), annotations=_annotations(root),
-        master_step_size=_master_step_size(root))
-    _check_units(path, ssd)
-    return Package(path, directory, ssd)
+        units=_units(src, root), default_experiment=_default_experiment(src, root), annotations=_annotations(root))
+    ssd.master_step_size = _master_step_size(src, ssd)
+    _note_drawings(src, root)
+    _check_units(src, ssd)
+    return Package(path, src.directory, ssd, src.notices)

@@ -48,7 +48,9 @@ class PreparedRun:
 def prepare(config_path: str | Path, overrides: list[str] | None = None) -> PreparedRun:
     """Read, validate and build the system of a run config or SSP file (no FMU is instantiated)."""
     path = Path(config_path)
-    if path.suffix.lower() == ".ssp":
+    from orchestrator.ssp import is_ssp
+
+    if is_ssp(path):
         from orchestrator.ssp import read_ssp
 
         config, loaded = read_ssp(path, overrides)
