@@ -102,7 +102,7 @@ def parser() -> argparse.ArgumentParser:
     validate.set_defaults(func=_validate)
 
     run = sub.add_parser("run", help="run a co-simulation config (or an SSP) and write a result folder")
-    run.add_argument("config", help="run config (.yaml) or System Structure Package (.ssp)")
+    run.add_argument("config", help="run config (.yaml), or an SSP: an .ssp archive, an unpacked SSD folder or an .ssd")
     _add_set(run, "override a config value, e.g. components.susp.parameters.k_front=90000")
     run.add_argument("--out", help="result folder (default results/CONFIG_NAME)")
     run.add_argument("--force", action="store_true", help="replace an existing result folder")
