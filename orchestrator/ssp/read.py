@@ -87,7 +87,7 @@ def _source(path: Path) -> _Source:
     """An archive extracted, an SSD folder or a bare .ssd, checked to hold its SSD."""
     if path.is_dir():
         if not (path / SSD_MEMBER).is_file():
-            raise InputError(f"{path}: a folder without {SSD_MEMBER}; expected an unpacked SSP (a folder holding "
+            raise InputError(f"{path}: is a folder without {SSD_MEMBER}; expected an unpacked SSP (a folder holding "
                              f"{SSD_MEMBER} and its resources), an .ssp archive or an {SSD_SUFFIX} file")
         return _Source(str(path), path, SSD_MEMBER, contained=False)
     if path.suffix.lower() == SSD_SUFFIX:
