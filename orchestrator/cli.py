@@ -104,8 +104,8 @@ def parser() -> argparse.ArgumentParser:
     validate.set_defaults(func=_validate)
 
     run = sub.add_parser("run", help="run a co-simulation config (or an SSP, or one FMU) and write a result folder")
-    run.add_argument("config", help="run config (.yaml), System Structure Package (.ssp), or one FMU (.fmu, "
-                                    "run with its DefaultExperiment)")
+    run.add_argument("config", help="run config (.yaml); an SSP: an .ssp archive, an unpacked SSD folder or an .ssd; "
+                                    "or one FMU (.fmu, run with its DefaultExperiment)")
     _add_set(run, "override a config value, e.g. components.susp.parameters.k_front=90000 (one FMU: also "
                   "PARAMETER=VALUE)")
     run.add_argument("--out", help="result folder (default results/CONFIG_NAME)")
