@@ -92,7 +92,7 @@ def main() -> None:
     rows["(a) compiled master"] = native
     if not args.skip_slow:
         rows["(b) Python reference master"] = bench_reference(overrides)[0]
-    from orchestrator.ssp import export_ssp
+    from orchestrator.ssp.package import export_ssp
 
     with tempfile.TemporaryDirectory() as folder:
         ssp = export_ssp(CONFIG, Path(folder) / "xt28_passive_track.ssp", overrides)

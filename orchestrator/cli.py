@@ -63,7 +63,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _export_ssp(args: argparse.Namespace) -> int:
-    from orchestrator.ssp import export_ssp
+    from orchestrator.ssp.package import export_ssp
 
     out = export_ssp(args.config, args.out, args.set, force=args.force)
     print(f"written: {out}")

@@ -18,7 +18,8 @@ from orchestrator.cli import main
 from orchestrator.config.schema import parse_run_config, read_run_config
 from orchestrator.errors import InputError
 from orchestrator.master import Simulator
-from orchestrator.ssp import SSC_NS, SSD_NS, SSV_NS, export_ssp, read_ssp
+from orchestrator.ssp.model import SSC_NS, SSD_NS, SSV_NS
+from orchestrator.ssp.package import export_ssp, read_ssp
 from orchestrator.ssp.read import read_package
 from orchestrator.ssp.write import ssd_xml, ssv_xml
 from orchestrator.system import build_system

@@ -19,7 +19,8 @@ import pytest
 
 from orchestrator.cli import main
 from orchestrator.master import Simulator
-from orchestrator.ssp import SSC_NS, SSD_NS, export_ssp, read_ssp
+from orchestrator.ssp.model import SSC_NS, SSD_NS
+from orchestrator.ssp.package import export_ssp, read_ssp
 from orchestrator.ssp.model import OSP_NS
 from orchestrator.system import build_system
 from tests.fixture_paths import FIXTURE_CONFIGS

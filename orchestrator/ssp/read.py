@@ -23,6 +23,7 @@ from xml.etree import ElementTree as ET
 
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.fmu.archive import extract_once
+from orchestrator.ssp import SSD_SUFFIX
 from orchestrator.ssp.model import (
     COSIM_ANNOTATION_TYPE, FMU_TYPE, OSP_ANNOTATION_TYPE, OSP_NS, SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS, SSV_TYPE,
     Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
@@ -31,7 +32,6 @@ from orchestrator.ssp.model import (
 
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 SUPPORTED_SSD_VERSIONS = ("1.0",)  # the SSP standard versions whose SSD this reader knows
-SSD_SUFFIX = ".ssd"
 
 
 @dataclass

@@ -30,6 +30,7 @@ from orchestrator.metrics.run_metrics import preload as preload_metrics
 from orchestrator.provenance import git_revision, host, process_start_time, versions
 from orchestrator.stop_signals import InterruptFlag
 from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
+from orchestrator.ssp import is_ssp
 from orchestrator.system import System, build_system
 
 if TYPE_CHECKING:
@@ -49,10 +50,8 @@ class PreparedRun:
 def prepare(config_path: str | Path, overrides: list[str] | None = None) -> PreparedRun:
     """Read, validate and build the system of a run config, an SSP or a single FMU (no FMU is instantiated)."""
     path = Path(config_path)
-    from orchestrator.ssp import is_ssp
-
     if is_ssp(path):
-        from orchestrator.ssp import read_ssp
+        from orchestrator.ssp.package import read_ssp
 
         config, loaded = read_ssp(path, overrides)
     elif path.suffix.lower() == ".fmu":
