@@ -193,6 +193,8 @@ class CosimEvaluator:
     def metrics(self, x: np.ndarray) -> dict[str, Any]:
         parameters = design_parameters(self.config, x)
         result = self.simulator.run(parameters=parameters)
+        if result.status == "terminated":
+            raise CosimError(f"{result.reason}: before the stop time, so its objectives are not comparable")
         if not result.ok:
             raise CosimError(result.reason)
         values = evaluate_metrics(result.frame(), self.metrics_config)
