@@ -377,3 +377,28 @@ def test_a_killed_run_takes_its_child_along(fmus, tmp_path):  # noqa: ANN001
     while time.time() < deadline and any(Path(f"/proc/{pid}").exists() for pid in children):
         time.sleep(0.1)
     assert not any(Path(f"/proc/{pid}").exists() for pid in children), "the child simulates on as an orphan"
+
+
+def test_unpacked_fmus_are_kept_while_their_owner_lock_is_held_whatever_the_process_id(tmp_path):
+    """An unpacked folder is removed only when no process holds the lock beside it: one named after
+    a process id that does not exist here (a process in another PID namespace sharing /tmp, a
+    container) is kept while its lock is held, and removed once it is let go."""
+    import fcntl
+    import tempfile
+
+    from orchestrator.fmu.archive import OWNER_LOCK_SUFFIX, remove_orphans
+
+    dead = 2**22 + 4321  # above the kernel's default pid_max: no such process here
+    folder = Path(tempfile.gettempdir()) / f"cosim-{dead}-road-held"
+    folder.mkdir()
+    (folder / "modelDescription.xml").write_text("<x/>")
+    lock = folder.with_name(folder.name + OWNER_LOCK_SUFFIX)
+    holder = os.open(lock, os.O_CREAT | os.O_RDWR)
+    try:
+        fcntl.flock(holder, fcntl.LOCK_EX)
+        remove_orphans()
+        assert (folder / "modelDescription.xml").is_file()
+    finally:
+        os.close(holder)  # the owner is gone
+    remove_orphans()
+    assert not folder.exists() and not lock.exists()

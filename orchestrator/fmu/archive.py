@@ -8,6 +8,7 @@ there. Each FMU file is unpacked once per process (keyed by path, size and modif
 from __future__ import annotations
 
 import atexit
+import fcntl
 import os
 import shutil
 import stat
@@ -136,10 +137,12 @@ class UnpackedFmu:
 DEFAULT_MAX_UNPACKED_BYTES = 4 * 2**30
 TEMP_PREFIX = "cosim-"
 
+OWNER_LOCK_SUFFIX = ".lock"
 NOT_RUN = ("sources/", "documentation/")  # members of an FMU that running it does not read
 
 _extracted: dict[tuple[str, int, int, tuple[str, ...]], Path] = {}
 _unpacked: dict[Path, "UnpackedFmu"] = {}
+_owner_locks: list[int] = []  # open for the process's life: closing one would let go of its lock
 
 
 def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path:
@@ -151,7 +154,7 @@ def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path
     if key not in _extracted:
         if not _extracted:
             remove_orphans()
-        directory = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-{prefix}"))
+        directory = _owned_folder(prefix)
         try:
             safe_extract(archive, directory, skip)
         except BaseException:
@@ -161,11 +164,48 @@ def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path
     return _extracted[key]
 
 
+def _owned_folder(prefix: str) -> Path:
+    """A new temporary folder `cosim-PID-PREFIX...`, owned by this process through an exclusive lock
+    on the file beside it (`....lock`) that the process holds while it lives (its forked children
+    share it); the kernel lets go of it when the owner dies, however it dies."""
+    fd, lock = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-{prefix}", suffix=OWNER_LOCK_SUFFIX)
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    _owner_locks.append(fd)
+    directory = Path(lock[: -len(OWNER_LOCK_SUFFIX)])
+    directory.mkdir()
+    return directory
+
+
+def _unowned(lock: Path) -> bool:
+    """Whether no process holds `lock` (its owner is gone); a lock we cannot open counts as held."""
+    try:
+        fd = os.open(lock, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+
+
 def remove_orphans() -> None:
-    """Remove the unpacked FMUs and SSPs of cosim processes that no longer run (killed ones)."""
+    """Remove the unpacked FMUs and SSPs of cosim processes that are gone (killed ones): a folder
+    whose owner lock no process holds. The lock, not the process id, decides, so a process in another
+    PID namespace sharing this temporary folder (a container) or a reused id changes nothing; a
+    folder without a lock file (an older cosim's) goes when no process has its id."""
     for folder in Path(tempfile.gettempdir()).glob(f"{TEMP_PREFIX}*-*"):
+        if folder.name.endswith(OWNER_LOCK_SUFFIX) or folder.is_symlink() or not folder.is_dir():
+            continue
+        lock = folder.with_name(folder.name + OWNER_LOCK_SUFFIX)
         pid = folder.name[len(TEMP_PREFIX):].split("-", 1)[0]
-        if pid.isdigit() and int(pid) != os.getpid() and folder.is_dir() and not process_alive(int(pid)):
+        if lock.exists():
+            if _unowned(lock):
+                shutil.rmtree(folder, ignore_errors=True)
+                lock.unlink(missing_ok=True)
+        elif pid.isdigit() and int(pid) != os.getpid() and not process_alive(int(pid)):
             shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -184,6 +224,7 @@ def unpack(fmu: Path) -> UnpackedFmu:
 def _cleanup() -> None:
     for directory in _extracted.values():
         shutil.rmtree(directory, ignore_errors=True)
+        directory.with_name(directory.name + OWNER_LOCK_SUFFIX).unlink(missing_ok=True)
     _extracted.clear()
     _unpacked.clear()
 
