@@ -142,7 +142,7 @@ NOT_RUN = ("sources/", "documentation/")  # members of an FMU that running it do
 
 _extracted: dict[tuple[str, int, int, tuple[str, ...]], Path] = {}
 _unpacked: dict[Path, "UnpackedFmu"] = {}
-_owner_locks: list[int] = []  # open for the process's life: closing one would let go of its lock
+_owner_locks: dict[Path, int] = {}  # folder -> its lock, open while the folder lives
 
 
 def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path:
@@ -158,7 +158,7 @@ def extract_once(archive: Path, prefix: str, skip: tuple[str, ...] = ()) -> Path
         try:
             safe_extract(archive, directory, skip)
         except BaseException:
-            shutil.rmtree(directory, ignore_errors=True)
+            _remove_owned(directory)
             raise
         _extracted[key] = directory
     return _extracted[key]
@@ -170,10 +170,19 @@ def _owned_folder(prefix: str) -> Path:
     share it); the kernel lets go of it when the owner dies, however it dies."""
     fd, lock = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{os.getpid()}-{prefix}", suffix=OWNER_LOCK_SUFFIX)
     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    _owner_locks.append(fd)
     directory = Path(lock[: -len(OWNER_LOCK_SUFFIX)])
+    _owner_locks[directory] = fd
     directory.mkdir()
     return directory
+
+
+def _remove_owned(directory: Path) -> None:
+    """Remove one of this process's folders and its lock."""
+    shutil.rmtree(directory, ignore_errors=True)
+    directory.with_name(directory.name + OWNER_LOCK_SUFFIX).unlink(missing_ok=True)
+    fd = _owner_locks.pop(directory, None)
+    if fd is not None:
+        os.close(fd)
 
 
 def _unowned(lock: Path) -> bool:
@@ -223,8 +232,7 @@ def unpack(fmu: Path) -> UnpackedFmu:
 
 def _cleanup() -> None:
     for directory in _extracted.values():
-        shutil.rmtree(directory, ignore_errors=True)
-        directory.with_name(directory.name + OWNER_LOCK_SUFFIX).unlink(missing_ok=True)
+        _remove_owned(directory)
     _extracted.clear()
     _unpacked.clear()
 
