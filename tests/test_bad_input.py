@@ -12,6 +12,8 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -475,25 +477,31 @@ def test_a_segfault_in_set_up_fails_the_run(fmus, tmp_path, capsys, monkeypatch)
     assert code == 1 and "crashed with signal SIGSEGV during set-up" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("target", ["group", "process"])
-def test_ctrl_c_stops_a_run_keeps_the_series_and_exits_130(target, fmus, tmp_path):
-    """SIGINT to the process group (a terminal's Ctrl-C) or to cosim alone (no terminal) while the
-    compiled loop runs a 900 s simulation: the run stops at once, the series so far is written, and
-    the exit code is 130 with one line, no traceback."""
-    import signal
-    import subprocess
-    import sys
+def start_long_run(tmp_path: Path) -> subprocess.Popen:
+    """`cosim run` of a 900 s simulation in its own session, returned once its staging folder exists
+    and the loop has run a second."""
     import time
-
-    import pandas as pd
 
     process = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", ISO, "--set", "experiment.stop=900",
                                 "--out", str(tmp_path / "stopped")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True, start_new_session=True)
     deadline = time.time() + 60
     while not list(tmp_path.glob(".stopped.staging-*")) and time.time() < deadline:
-        time.sleep(0.1)
+        time.sleep(0.05)
     time.sleep(1.0)
+    return process
+
+
+@pytest.mark.parametrize("target", ["group", "process"])
+def test_ctrl_c_stops_a_run_keeps_the_series_and_exits_130(target, fmus, tmp_path):
+    """SIGINT to the process group (a terminal's Ctrl-C) or to cosim alone (no terminal) while the
+    compiled loop runs a 900 s simulation: the run stops at once, the series so far is written, and
+    the exit code is 130 with one line, no traceback."""
+    import signal
+
+    import pandas as pd
+
+    process = start_long_run(tmp_path)
     if target == "group":
         os.killpg(process.pid, signal.SIGINT)
     else:

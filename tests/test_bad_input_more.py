@@ -18,7 +18,8 @@ from orchestrator.cli import main
 from orchestrator.config.loader import MAX_YAML_DEPTH
 from orchestrator.paths import configs_dir
 from tests.test_bad_input import (
-    FLAT, ISO, QUICK, ROAD_FMU, Case, _ssp_variant, check, exported_ssp, fmu_variant, run_case, yaml_run,
+    FLAT, ISO, QUICK, ROAD_FMU, Case, _ssp_variant, check, exported_ssp, fmu_variant, run_case, start_long_run,
+    yaml_run,
 )
 
 __all__ = ["exported_ssp"]  # the module fixture, used here too
@@ -326,21 +327,6 @@ def test_ctrl_c_after_the_run_child_has_ended_is_not_an_error():
     assert message == ("result", None, 0)
 
 
-def _start_long_run(tmp_path: Path) -> subprocess.Popen:
-    """`cosim run` of a 900 s simulation in its own session, returned once its staging folder exists
-    and the loop has run a second."""
-    import time
-
-    process = subprocess.Popen([sys.executable, "-m", "orchestrator", "run", ISO, "--set", "experiment.stop=900",
-                                "--out", str(tmp_path / "stopped")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)
-    deadline = time.time() + 60
-    while not list(tmp_path.glob(".stopped.staging-*")) and time.time() < deadline:
-        time.sleep(0.05)
-    time.sleep(1.0)
-    return process
-
-
 @pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP"])
 def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(name, fmus, tmp_path):  # noqa: ANN001
     """A batch system's SIGTERM, or a closed terminal's SIGHUP, to `cosim run`: the run stops, the
@@ -352,7 +338,7 @@ def test_sigterm_and_sighup_stop_a_run_as_ctrl_c_does(name, fmus, tmp_path):  # 
     import pandas as pd
 
     signum = signal.Signals[name]
-    process = _start_long_run(tmp_path)
+    process = start_long_run(tmp_path)
     process.send_signal(signum)
     out, err = process.communicate(timeout=60)
     assert process.returncode == 128 + signum, err
@@ -368,7 +354,7 @@ def test_a_killed_run_takes_its_child_along(fmus, tmp_path):  # noqa: ANN001
     import signal
     import time
 
-    process = _start_long_run(tmp_path)
+    process = start_long_run(tmp_path)
     children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
     assert children, "the run's child process was not found"
     process.send_signal(signal.SIGKILL)
