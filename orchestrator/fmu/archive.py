@@ -24,7 +24,7 @@ from fmpy.model_description import ModelDescription
 from orchestrator.errors import InputError, reading
 from orchestrator.folders import process_alive
 from orchestrator.fmu.binaries import platform_folder, shared_library_suffix
-from orchestrator.fmu.description import read_description
+from orchestrator.fmu.description import co_simulation_identifier, read_description
 
 _ENCRYPTED = 0x1  # general-purpose bit 0 of a zip member: encrypted
 
@@ -101,18 +101,22 @@ class UnpackedFmu:
     def variables(self) -> dict:
         return {v.name: v for v in self.description.modelVariables}
 
-    @property
+    @cached_property
     def model_identifier(self) -> str:
-        cs = self.description.coSimulation
-        if cs is None:
-            raise InputError(f"{self.path}: offers no Co-Simulation interface")
-        return cs.modelIdentifier
+        """The CoSimulation modelIdentifier, a C identifier (checked before fmpy reads the description)."""
+        return co_simulation_identifier(self.directory, self.path)
 
     @property
     def library(self) -> Path:
         return self.directory / "binaries" / platform_folder() / (self.model_identifier + shared_library_suffix())
 
     def check_platform(self) -> None:
+        """InputError unless the binary for this platform is a file inside the unpacked FMU (not a link
+        out of it): what is loaded from an FMU comes from the FMU."""
+        inside = self.directory.resolve()
+        if self.library.is_file() and not self.library.resolve().is_relative_to(inside):
+            raise InputError(f"{self.path}: its binary {self.library.relative_to(self.directory)} resolves to "
+                             f"{self.library.resolve()}, outside the FMU; expected a file inside it")
         if not self.library.is_file():
             binaries = self.directory / "binaries"
             found = sorted(p.name for p in binaries.iterdir()) if binaries.is_dir() else []

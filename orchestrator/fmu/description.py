@@ -1,8 +1,10 @@
 """Read an FMU's modelDescription.xml and refuse what would make a run wrong, not only fail.
 
 fmpy reads the description (and checks it against the FMI 2.0 schema); before it, the root element,
-`fmiVersion` and the ModelStructure indices are checked here (fmpy would fail on them with a bare
-Python error, or read index 0 as the last variable); after it, the variables' consistency: a
+`fmiVersion`, every `modelIdentifier` (a C identifier: it names the shared library loaded from
+`binaries/`, so a path there would load code from outside the FMU) and the ModelStructure indices
+are checked here (fmpy would fail on them with a bare Python error, or read index 0 as the last
+variable); after it, the variables' consistency: a
 declared range with min > max, and an alias set (variables of one type sharing a value reference)
 that two inputs or parameters would both set, or whose input an output would echo. Every refusal is
 an InputError naming the FMU, the element or variable, its line, the value and what was expected.
@@ -10,6 +12,7 @@ an InputError naming the FMU, the element or variable, its line, the value and w
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -17,10 +20,63 @@ from fmpy.model_description import ModelDescription, ValidationError
 from lxml import etree
 
 from orchestrator.errors import InputError, reading
+from orchestrator.fmu.binaries import shared_library_suffix
 
 MEMBER = "modelDescription.xml"
 _SETTABLE = ("input", "parameter")
 _RANGED_TYPES = ("Real", "Integer", "Enumeration")
+_INTERFACES = ("CoSimulation", "ModelExchange")
+_C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+MAX_FILE_NAME_BYTES = 255  # a file name's length on Linux and macOS (NAME_MAX)
+SHOWN_CHARACTERS = 60  # of a bad value in a message
+
+
+def co_simulation_identifier(directory: Path, fmu: Path) -> str:
+    """The modelIdentifier of the CoSimulation interface of the FMU unpacked in `directory`, which
+    names its shared library; `fmu` names it in errors. The root element and the interfaces are
+    checked, not the variables, so the binary can be found (or the FMU refused) before fmpy reads the
+    description: InputError unless it is FMI 2.0, every interface's modelIdentifier is a C
+    identifier, and there is one CoSimulation interface."""
+    with reading(f"{fmu}: {MEMBER}"):
+        root = _parse(directory / MEMBER, fmu)
+    _check_root(root, fmu)
+    _check_model_identifiers(root, fmu)
+    interfaces = root.findall("CoSimulation")
+    if not interfaces:
+        raise InputError(f"{fmu}: offers no Co-Simulation interface (no <CoSimulation> in {MEMBER}); cosim "
+                         "runs FMI 2.0 co-simulation FMUs")
+    if len(interfaces) > 1:
+        raise InputError(f"{fmu}: {MEMBER}: {len(interfaces)} <CoSimulation> elements (lines "
+                         f"{', '.join(str(e.sourceline) for e in interfaces)}); expected one")
+    return interfaces[0].get("modelIdentifier")
+
+
+def _shown(value: str) -> str:
+    """`value` as a message shows it: at most SHOWN_CHARACTERS, then how long it is."""
+    if len(value) <= SHOWN_CHARACTERS:
+        return value
+    return f"{value[:SHOWN_CHARACTERS]}... ({len(value)} characters)"
+
+
+def _check_model_identifiers(root: etree._Element, fmu: Path) -> None:
+    """Each CoSimulation and ModelExchange modelIdentifier is a C identifier (FMI 2.0 requires it),
+    short enough that `<modelIdentifier>.so` (.dylib, .dll) is a file name."""
+    library_suffix = shared_library_suffix()
+    for interface in _INTERFACES:
+        for element in root.iterfind(interface):
+            where = f"{fmu}: {MEMBER}: <{interface}> (line {element.sourceline})"
+            identifier = element.get("modelIdentifier")
+            if identifier is None:
+                raise InputError(f"{where} has no modelIdentifier attribute; expected a C identifier, the "
+                                 "name of the FMU's binary")
+            if not _C_IDENTIFIER.fullmatch(identifier):
+                raise InputError(f"{where}: modelIdentifier=\"{_shown(identifier)}\" is not a C identifier; "
+                                 "expected letters, digits and '_', not starting with a digit (it names the "
+                                 f"binary binaries/<platform>/<modelIdentifier>{library_suffix} inside the FMU)")
+            if len(identifier) + len(library_suffix) > MAX_FILE_NAME_BYTES:
+                raise InputError(f"{where}: modelIdentifier=\"{_shown(identifier)}\" is too long to name "
+                                 f"a file; expected at most {MAX_FILE_NAME_BYTES - len(library_suffix)} "
+                                 "characters")
 
 
 def read_description(directory: Path, fmu: Path) -> ModelDescription:
@@ -32,6 +88,7 @@ def read_description(directory: Path, fmu: Path) -> ModelDescription:
 def _read_description(directory: Path, fmu: Path) -> ModelDescription:
     root = _parse(directory / MEMBER, fmu)
     _check_root(root, fmu)
+    _check_model_identifiers(root, fmu)
     _check_model_structure(root, fmu)
     try:
         description = read_model_description(str(directory))
