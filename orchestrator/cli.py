@@ -1,7 +1,7 @@
 """The `cosim` command line.
 
     cosim build [NAME ...] [--force]     compile fmu_src/NAME into fmus/NAME.fmu (all by default)
-    cosim validate FMU [FMU ...]         fmpy validation + a real load and ten steps
+    cosim validate FMU [FMU ...] [--timeout S]   fmpy validation + a real load and ten steps (in a child process)
     cosim run CONFIG [--set K=V] [--out DIR]   simulate; write DIR/{timeseries.parquet,metrics.json,config.yaml,run.json}
                                          (CONFIG: a run config .yaml, an SSP .ssp, or one FMU .fmu)
     cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
@@ -22,6 +22,8 @@ from orchestrator import __version__
 from orchestrator.errors import CosimError, InputError
 from orchestrator.stop_signals import describe, end_command_on_stop_signals, raise_interrupted
 
+VALIDATE_TIMEOUT = 20.0  # s: `cosim validate --timeout`'s default
+
 
 def _build(args: argparse.Namespace) -> int:
     from orchestrator.fmu.build import build_all
@@ -36,23 +38,9 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from orchestrator.fmu.archive import refuse_unless_regular_file
-    from orchestrator.fmu.validate import validate
+    from orchestrator.study.validation import validate_fmus
 
-    for path in args.fmus:
-        refuse_unless_regular_file(Path(path), "FMU file")
-    failed = 0
-    for path in args.fmus:
-        problems = validate(Path(path))
-        if problems:
-            failed += 1
-            for problem in problems:
-                print(f"FAIL {problem}")
-        else:
-            print(f"ok   {Path(path).name}")
-    if failed:
-        print(f"{failed} of {len(args.fmus)} FMUs failed validation")
-    return 1 if failed else 0
+    return validate_fmus(args.fmus, args.timeout)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -101,6 +89,9 @@ def parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="validate FMUs with fmpy and run ten steps")
     validate.add_argument("fmus", nargs="+", help="FMU files")
+    validate.add_argument("--timeout", type=float, default=VALIDATE_TIMEOUT, metavar="SECONDS",
+                          help="wall time each FMU's trial run (load, ten steps, terminate) may take, in its "
+                               f"own process (default {VALIDATE_TIMEOUT:g})")
     validate.set_defaults(func=_validate)
 
     run = sub.add_parser("run", help="run a co-simulation config (or an SSP, or one FMU) and write a result folder")

@@ -113,11 +113,11 @@ def test_validate_catches_a_missing_exported_symbol(fmus, tmp_path):
     assert "broken.fmu" in result.stdout and "fmi2DoStep" in result.stdout
 
 
-def test_validate_rejects_a_file_that_is_not_an_fmu(tmp_path):
+def test_validate_refuses_a_file_that_is_not_an_fmu(tmp_path):
     bogus = tmp_path / "bogus.fmu"
     bogus.write_text("not a zip")
     result = cosim("validate", str(bogus))
-    assert result.returncode == 1 and "bogus.fmu: not an FMU" in result.stdout
+    assert result.returncode == 2 and "bogus.fmu: not an FMU" in result.stderr
 
 
 # ---- build: incremental, atomic, clear errors -----------------------------------------------

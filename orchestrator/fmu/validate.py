@@ -1,77 +1,86 @@
-"""Check that an FMU is valid and runs: unpacked by the same safe unpacker `cosim run` uses (an
-archive it refuses is bad input, exit 2), its model description read and checked as for a run,
-fmpy's schema and model-structure validation, then a real load with fmpy's FMU2Slave (which catches
-a missing exported symbol that the XML check cannot), instantiate, initialize, ten steps, terminate."""
+"""Check that an FMU is valid and runs, in two parts. `description_problems`: its model description
+read and checked as for a run, then fmpy's schema and model-structure validation (Python only, no
+FMU code). `trial_run_problems`: a real load with fmpy's FMU2Slave (which catches a missing exported
+symbol that the XML check cannot), instantiate, initialize, ten steps, terminate; this runs the
+FMU's code, so `cosim validate` calls it in a child process (`master.isolated.call_isolated`).
+
+What `cosim run` refuses before it loads an FMU (the file, the archive, FMI 2.0, the binary for
+this platform) is refused before either part, by the same `archive.unpack`."""
 
 from __future__ import annotations
 
 import math
-import zipfile
 from pathlib import Path
+from typing import Callable
 
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu as fmpy_validate_fmu
 
 from orchestrator.errors import InputError
-from orchestrator.fmu.archive import UnpackedFmu, extract_once
+from orchestrator.fmu.archive import UnpackedFmu, unpack
 from orchestrator.fmu.callbacks import MessageLog
 
 VALIDATION_STEPS = 10
-VALIDATION_STEP_SIZE = 1e-3
+VALIDATION_STEP_SIZE = 1e-3  # s
 
 
 def validate(path: Path) -> list[str]:
-    """Every problem found in the FMU at `path`, each naming the FMU (and variable where it can).
-    An archive the unpacker refuses (absolute or '..' members, links, encrypted, too large) raises
-    InputError, as for `cosim run`; the unpacked files are removed at exit."""
-    name = path.name
-    if not path.is_file():
-        return [f"{name}: file not found ({path})"]
-    if not zipfile.is_zipfile(path):
-        return [f"{name}: not an FMU (not a zip archive)"]
-    fmu = UnpackedFmu(path.resolve(), extract_once(path.resolve(), f"validate-{path.stem}-"))
+    """Every problem found in the FMU at `path`, found in this process (an FMU that crashes or exits
+    takes the process with it; `cosim validate` makes the trial run in a child). InputError for what
+    `cosim run` refuses before loading an FMU."""
+    fmu = unpack(path)
+    return description_problems(fmu) or trial_run_problems(fmu)
+
+
+def description_problems(fmu: UnpackedFmu) -> list[str]:
+    """What is wrong in the FMU's model description, each naming the FMU (and the variable or
+    element where it can); [] when nothing is."""
     try:
         fmu.description  # noqa: B018 (read and checked as for a run)
     except InputError as e:
         return [str(e)]
-    problems = [f"{name}: {p}" for p in fmpy_validate_fmu(str(fmu.directory))]
-    if problems:
-        return problems
-    return [f"{name}: {p}" for p in _run_ten_steps(fmu)]
+    return [f"{fmu.path.name}: {p}" for p in fmpy_validate_fmu(str(fmu.directory))]
 
 
-def _run_ten_steps(fmu: UnpackedFmu) -> list[str]:
+def trial_run_problems(fmu: UnpackedFmu, say: Callable[[str], None] = lambda phase: None) -> list[str]:
+    """What goes wrong when the FMU is loaded and runs ten steps, each naming the FMU; [] when
+    nothing does. `say(phase)` is told what is done next ('calling fmi2DoStep from t = 0.003 s')."""
+    return [f"{fmu.path.name}: {p}" for p in _run_ten_steps(fmu, say)]
+
+
+def _run_ten_steps(fmu: UnpackedFmu, say: Callable[[str], None]) -> list[str]:
     description = fmu.description
-    if description.coSimulation is None:
-        return ["offers no Co-Simulation interface"]
-    try:
-        fmu.check_platform()
-    except InputError as e:
-        return [str(e)]
     log = MessageLog()
     slave = None
     instantiated = False
     try:
+        say("loading its binary (the library's initializers run)")
         slave = FMU2Slave(guid=description.guid, unzipDirectory=str(fmu.directory),
-                          modelIdentifier=description.coSimulation.modelIdentifier,
-                          instanceName="validate")
+                          modelIdentifier=fmu.model_identifier, instanceName="validate")
+        say("calling fmi2Instantiate")
         slave.instantiate(callbacks=log.callbacks, loggingOn=bool(description.coSimulation.needsExecutionTool))
         instantiated = True
+        say("initializing it (fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode)")
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
         slave.exitInitializationMode()
+        say("calling fmi2GetReal on its outputs after initialization")
         problems = _check_outputs(slave, description, "after initialization")
         time = 0.0
         for _ in range(VALIDATION_STEPS):
+            say(f"calling fmi2DoStep from t = {time:.6g} s")
             slave.doStep(currentCommunicationPoint=time, communicationStepSize=VALIDATION_STEP_SIZE)
             time += VALIDATION_STEP_SIZE
+        say(f"calling fmi2GetReal on its outputs after {VALIDATION_STEPS} steps")
         problems += _check_outputs(slave, description, f"after {VALIDATION_STEPS} steps")
+        say("calling fmi2Terminate")
         slave.terminate()
         return problems
     except Exception as e:  # fmpy raises plain Exceptions for load and call failures
         return [f"{e}: {log.last_error()}"]
     finally:
         if slave is not None:
+            say("calling fmi2FreeInstance")
             if instantiated:
                 slave.freeInstance()
             else:

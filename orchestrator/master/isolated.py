@@ -1,6 +1,7 @@
 """One run in a child process, so that an FMU that crashes (a segfault in native code) ends the run,
 not the program: the parent reports the FMU, the time and the signal, and keeps the series the
-master had recorded into memory both processes share.
+master had recorded into memory both processes share. `call_isolated` does the same for any call
+into FMU code (`cosim validate`'s test run), with a time limit.
 
 Linux and macOS only (`fork`): the child inherits the built system and loads the FMUs itself.
 """
@@ -14,7 +15,8 @@ import multiprocessing as mp
 import os
 import signal
 import sys
-from dataclasses import replace
+import time
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -25,6 +27,9 @@ from orchestrator.stop_signals import STOP_SIGNALS
 from orchestrator.system import System
 
 POLL_SECONDS = 0.2
+EXIT_GRACE_SECONDS = 1.0  # that a child whose pipe closed has to end before it counts as alive
+_LOST_PIPE_EXIT = 70  # the exit code of a `call_isolated` child that could not report (its pipe was closed)
+PHASE_BYTES = 256  # of the shared memory in which `call_isolated`'s child says what it is doing
 _PR_SET_PDEATHSIG = 1
 
 
@@ -141,12 +146,17 @@ def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResu
     return result
 
 
-def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int | None) -> RunResult:
+def _how_it_ended(exit_code: int | None) -> str:
+    """'signal SIGSEGV' or 'exit code 0' for a child's `Process.exitcode`."""
     code = exit_code or 0
     try:
-        how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+        return f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
     except ValueError:
-        how = f"signal {-code}"
+        return f"signal {-code}"
+
+
+def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int | None) -> RunResult:
+    how = _how_it_ended(exit_code)
     component, t = int(buffers.where[0]), float(buffers.where[1])
     if component >= 0:
         name = system.components[component].name
@@ -159,3 +169,95 @@ def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int |
     return RunResult(columns=[s.name for s in system.recorded], time=buffers.record_time[:rows].copy(),
                      values=buffers.record[:rows, : len(system.recorded)].copy(), status="failed",
                      reason=where + kept, failure_time=t)
+
+
+@dataclass
+class ChildOutcome:
+    """How a `call_isolated` call ended. `ended` is '' when the function returned `value`; else
+    'crashed with signal SIGSEGV', 'ended the process with exit code 0', 'did not return within
+    10 s', 'closed the pipe it reports through ...' or 'interrupted'. `phase` is what the function last said it was doing ('' if nothing)."""
+
+    value: object = None
+    ended: str = ""
+    phase: str = ""
+
+
+def call_isolated(function: Callable[[Callable[[str], None]], object], timeout: float,
+                  interrupted: Callable[[], bool] = lambda: False) -> ChildOutcome:
+    """`function(say)` called in a child process, which is killed after `timeout` seconds of wall
+    time or within POLL_SECONDS of `interrupted()` turning true; the child ignores stop signals (the
+    parent decides) and ends with the parent. `say(phase)` records what the function is doing, for
+    the outcome of a crash or a hang. An InputError or another exception the function raises is
+    raised here (another as a RuntimeError naming it)."""
+    memory = mmap.mmap(-1, PHASE_BYTES)
+    context = mp.get_context("fork")
+    receiver, sender = context.Pipe(duplex=False)
+    sys.stdout.flush()
+    sys.stderr.flush()  # else the child holds a copy of what is buffered, which an FMU's exit() could write
+    process = context.Process(target=_call_child, args=(function, memory, sender), name="cosim-call")
+    process.start()
+    sender.close()
+    try:
+        message, ended = _wait_for_call(process, receiver, time.monotonic() + timeout, timeout, interrupted)
+    finally:
+        if process.is_alive():
+            process.kill()
+        process.join()
+    phase = memory[:].split(b"\0", 1)[0].decode("utf-8", "replace")
+    if message is not None:
+        return ChildOutcome(value=_received_value(message), phase=phase)
+    if not ended:
+        how = _how_it_ended(process.exitcode)
+        ended = f"crashed with {how}" if how.startswith("signal") else f"ended the process with {how}"
+    return ChildOutcome(ended=ended, phase=phase)
+
+
+def _call_child(function: Callable, memory: mmap.mmap, connection) -> None:  # noqa: ANN001
+    faulthandler.disable()  # a crash is reported by the parent, not as a dump of this process's stack
+    _end_with_parent()
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+
+    def say(phase: str) -> None:
+        memory[:] = phase.encode("utf-8", "replace")[: PHASE_BYTES - 1].ljust(PHASE_BYTES, b"\0")
+
+    try:
+        message = ("value", function(say))
+    except InputError as e:
+        message = ("input", str(e))
+    except BaseException as e:  # noqa: BLE001 (reported by the parent as an internal error)
+        message = ("internal", f"{type(e).__name__}: {e}")
+    try:
+        connection.send(message)
+        connection.close()
+    except BaseException:  # noqa: BLE001 (the function closed the pipe: an FMU closed descriptors it does not own)
+        os._exit(_LOST_PIPE_EXIT)
+    os._exit(0)  # no interpreter teardown: the parent owns the temporary folders
+
+
+def _wait_for_call(process, receiver, deadline: float, timeout: float,  # noqa: ANN001
+                   interrupted: Callable[[], bool]) -> tuple[tuple | None, str]:
+    """The child's message (None if it sent none) and why the wait ended early ('' if it did not)."""
+    while True:
+        if receiver.poll(POLL_SECONDS):
+            try:
+                return receiver.recv(), ""
+            except EOFError:  # the child died without a word, or its pipe was closed
+                process.join(EXIT_GRACE_SECONDS)
+                lost = process.is_alive() or process.exitcode == _LOST_PIPE_EXIT
+                return None, "closed the pipe it reports through (file descriptors it does not own)" if lost else ""
+        if not process.is_alive() and not receiver.poll(0):
+            return None, ""
+        if interrupted():
+            return None, "interrupted"
+        if time.monotonic() > deadline:
+            return None, f"did not return within {timeout:g} s"
+
+
+def _received_value(message: tuple) -> object:
+    kind, value = message
+    if kind == "input":
+        raise InputError(value)
+    if kind == "internal":
+        raise RuntimeError(value)
+    return value
