@@ -3,13 +3,14 @@
 Files go to a hidden staging sibling (`.NAME.staging-PID`) that is renamed into place when the run
 ends. A folder cosim wrote carries a marker (`.cosim-result`) listing its files; `--force` replaces
 only such a folder, and only while it holds nothing else. The staging folder doubles as the lock:
-its file `.cosim-staging` is locked (a POSIX record lock, which a forked child does not inherit) by
-the run that stages NAME; the kernel releases it when that run ends, however it ends, so a reused
-process id fools nothing, and a second run into NAME is
-refused while it is held (a staging folder without the file is held while the process its name
-gives lives, unless that is init or started after the folder was made). The lock file also lists the files the run writes; a staging folder whose
-lock nobody holds (a killed run) is removed by the next run into the same folder if it holds only
-those files, and left alone, with a warning, if it holds anything else.
+its file `.cosim-staging`, made with the folder while the parent folder is locked, is locked (a
+POSIX record lock, which a forked child does not inherit) by the run that stages NAME; the kernel
+releases it when that run ends, however it ends, so a reused process id fools nothing, and a second
+run into NAME is refused while it is held. The lock file also lists the files the run writes. The
+next run into NAME removes a staging-named sibling only when it is provably one a killed run left:
+its lock file present and unheld, no marker, and nothing but the files the lock lists (or empty);
+anything else of that name (a result folder, a user's folder) is left alone, with a warning. `--out`
+may not take such a name.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ import errno
 import fcntl
 import json
 import os
+import re
 import shutil
+import stat
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -27,64 +30,70 @@ from typing import Any, Iterator
 from orchestrator import __version__
 from orchestrator.config.loader import dump_yaml
 from orchestrator.errors import InputError, SimulationError
-from orchestrator.folders import process_alive, refuse_unusable_folder
+from orchestrator.folders import refuse_unusable_folder
 
 MARKER = ".cosim-result"
 STAGING_LOCK = ".cosim-staging"  # in a staging folder: locked by its run; the run's pid, then its files
 
+# The names cosim gives its own temporary siblings of a result folder NAME: the staging folder
+# `.NAME.staging-PID` and, while --force replaces NAME, `.NAME.old-PID`. --out may not take them.
+OWN_TEMPORARY_NAME = re.compile(r"\..+\.(staging|old)-[0-9]+")
 
-# The files `cosim run` writes into a result folder: what a staging folder without a lock file
-# (one cosim did not finish creating, or an older cosim's) may hold and still be removed.
-RESULT_FILE_NAMES = ("timeseries.parquet", "metrics.json", "config.yaml", "run.json")
+
+_MAX_LOCK_BYTES = 1 << 20  # a staging lock lists a few file names
 
 
-def _started_after(pid: int, moment: float) -> bool:
-    """Whether process `pid` started after `moment` (epoch s), so it cannot have made something
-    then (its id was reused); False when the start time is unknown."""
+def _unheld_lock_listing(staging: Path) -> tuple[str, set[str] | None]:
+    """('held', None) while a running cosim holds `staging`'s lock file; ('unheld', the files the
+    lock lists) when the lock is a regular file nobody holds; ('none', None) without a lock file;
+    ('odd', None) for a lock that is not a plain readable file (never opened blocking: a FIFO does
+    not hang the run)."""
     try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
-                    if line.startswith("btime "))
-        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK") > moment + 1.0
-    except (OSError, ValueError, IndexError, StopIteration):
-        return False
-
-
-def _staging_held(staging: Path, pid: int) -> bool:
-    """Whether a running cosim stages into `staging`: it holds the folder's lock. A folder without a
-    lock file counts as held while process `pid` (from its name) lives, is not init, and started
-    before the folder last changed."""
-    try:
-        fd = os.open(staging / STAGING_LOCK, os.O_RDONLY | os.O_NOFOLLOW)
+        fd = os.open(staging / STAGING_LOCK, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
     except FileNotFoundError:
-        try:
-            changed = staging.stat().st_ctime
-        except OSError:
-            return False
-        return pid > 1 and process_alive(pid) and not _started_after(pid, changed)
+        return "none", None
     except OSError:
-        return False
+        return "odd", None
     try:
-        fcntl.lockf(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        return False
-    except OSError as e:
-        return e.errno in (errno.EACCES, errno.EAGAIN)
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return "odd", None
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError as e:
+            return ("held", None) if e.errno in (errno.EACCES, errno.EAGAIN) else ("odd", None)
+        try:
+            listing = os.read(fd, _MAX_LOCK_BYTES).decode()
+        except (OSError, UnicodeDecodeError):
+            return "odd", None
+        return "unheld", set(listing.split("\n")[1:]) - {""}
     finally:
         os.close(fd)
 
 
-def _staging_leftovers(staging: Path) -> list[str]:
-    """Entries of an abandoned staging folder that its run did not write (its lock file lists what
-    it wrote; cosim writes only plain files there)."""
-    listed = {STAGING_LOCK, MARKER}
-    try:
-        listed |= set((staging / STAGING_LOCK).read_text().split("\n")[1:])
-    except FileNotFoundError:
-        listed |= set(RESULT_FILE_NAMES)
-    except (OSError, UnicodeDecodeError):
-        pass
-    return sorted(p.name for p in staging.iterdir()
-                  if p.name not in listed or p.is_symlink() or not p.is_file())
+def _abandoned_staging(staging: Path) -> tuple[str, list[str]]:
+    """What the folder `staging` (named like a staging folder) is: ('held', []) while a running
+    cosim stages there; ('abandoned', its files) when it is provably the staging folder of a cosim
+    run that ended without publishing it: a real folder holding its lock file, which nobody holds,
+    no result marker, and nothing but the plain files that lock lists (or an empty folder, which a
+    run killed before it made the lock leaves); otherwise ('other', [why it is left alone])."""
+    if staging.is_symlink() or not staging.is_dir():
+        return "other", ["it is not a folder"]
+    if (staging / MARKER).exists() or (staging / MARKER).is_symlink():
+        return "other", [f"it is a result folder (it holds {MARKER})"]
+    state, listed = _unheld_lock_listing(staging)
+    if state == "held":
+        return "held", []
+    entries = list(staging.iterdir())
+    if state == "none" and not entries:
+        return "abandoned", []
+    if listed is None:
+        return "other", [f"it has no {STAGING_LOCK} lock file that cosim wrote" if state == "none"
+                         else f"its {STAGING_LOCK} is not a lock file cosim wrote"]
+    foreign = sorted(p.name for p in entries if p.name != STAGING_LOCK
+                     and (p.name not in listed or p.is_symlink() or not p.is_file()))
+    if foreign:
+        return "other", [f"it holds files cosim did not write ({', '.join(foreign[:5])})"]
+    return "abandoned", [p.name for p in entries]
 
 
 @contextmanager
@@ -149,6 +158,10 @@ class ResultFolder:
     def _check_target(self) -> None:
         path, given = self.path, self.given
         refuse_unusable_folder(Path(given), "--out")
+        if OWN_TEMPORARY_NAME.fullmatch(path.name):
+            raise InputError(f"--out {given}: '{path.name}' is a name cosim gives its own temporary folders "
+                             "(.NAME.staging-PID while a run into NAME writes, .NAME.old-PID while --force "
+                             "replaces it), which a later run may clean up; choose another name")
         if not path.is_dir() or not any(path.iterdir()):
             return
         if written_files(path) is None:
@@ -179,10 +192,7 @@ class ResultFolder:
             parent.mkdir(parents=True, exist_ok=True)
             with _locked(parent):
                 for staging, pid in self._stagings():
-                    if _staging_held(staging, pid):
-                        raise InputError(f"--out {self.given}: another cosim run (process {pid}) is writing "
-                                         "this folder; wait for it or choose another folder")
-                    self._remove_abandoned(staging)
+                    self._clean_staging(staging, pid)
                 self.staging = parent / f".{self.path.name}.staging-{os.getpid()}"
                 self.staging.mkdir()
                 self._lock_fd = os.open(self.staging / STAGING_LOCK, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
@@ -203,17 +213,25 @@ class ResultFolder:
         self._release()
         self._remove_created()
 
-    def _remove_abandoned(self, staging: Path) -> None:
-        """Remove the staging folder of a run that ended without publishing it, unless it holds
-        something that run did not write: that is the user's, and stays (with a warning)."""
-        if not staging.is_dir() or staging.is_symlink():
+    def _clean_staging(self, staging: Path, pid: int) -> None:
+        """Remove `staging` if it is provably the staging folder of a run that ended without
+        publishing it (file by file, then the empty folder); refuse while a run holds it; leave
+        anything else alone, with a warning."""
+        verdict, detail = _abandoned_staging(staging)
+        if verdict == "held":
+            raise InputError(f"--out {self.given}: another cosim run (process {pid}) is writing "
+                             "this folder; wait for it or choose another folder")
+        if verdict == "other":
+            print(f"warning: --out {self.given}: left {staging} alone: {detail[0]}", file=sys.stderr)
             return
-        leftovers = _staging_leftovers(staging)
-        if leftovers:
-            print(f"warning: --out {self.given}: left {staging} alone: it holds files cosim did not write "
-                  f"({', '.join(leftovers[:5])})", file=sys.stderr)
-            return
-        shutil.rmtree(staging, ignore_errors=True)
+        for name in detail:
+            if name != STAGING_LOCK:
+                (staging / name).unlink(missing_ok=True)
+        (staging / STAGING_LOCK).unlink(missing_ok=True)
+        try:
+            staging.rmdir()  # fails, keeping it, if anything appeared meanwhile
+        except OSError:
+            pass
 
     def _release(self) -> None:
         if self._lock_fd >= 0:
