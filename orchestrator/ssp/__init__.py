@@ -11,6 +11,7 @@
     read.py     SSP archive -> objects, refusing what the model cannot hold
     write.py    objects -> SSD and SSV XML -> SSP archive
     convert.py  objects <-> run configuration
+    fmu_check.py  the SSD's connectors and parameter units against the FMUs it runs
 
 See docs/ssp.md for what is read, written and refused.
 """

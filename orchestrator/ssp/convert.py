@@ -51,7 +51,7 @@ _FACTOR = {"g": 1e-3}
 
 # ---- run configuration -> SSD -------------------------------------------------------------------
 
-def _unit(unit: str) -> Unit | None:
+def unit_definition(unit: str) -> Unit | None:
     """'N.s/m' -> kg^1 s^-1; '1' -> no exponents; None for a symbol we do not know."""
     exponents: dict[str, int] = {}
     factor = 1.0
@@ -92,7 +92,7 @@ def _connectors(component, connected_inputs: set[str], units: dict[str, Unit]) -
             continue  # no SSP tool we know reads String outputs (fmpy cannot)
         unit = variable.unit if kind == "Real" else None
         if unit:
-            defined = _unit(unit)
+            defined = unit_definition(unit)
             if defined is None:
                 unit = None  # a symbol we cannot define in ssd:Units: leave the FMU's unit implied
             else:
@@ -219,17 +219,34 @@ def _component_parameters(package: Package) -> dict[str, dict[str, Any]]:
     return values
 
 
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _object_without_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are each given once (json keeps the last silently)."""
+    seen: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in seen:
+            raise _DuplicateKey(f"key '{key[:80]}' is given twice in one object; expected each key once")
+        seen[key] = value
+    return seen
+
+
 def _our_annotation(package: Package) -> dict | None:
     """The JSON of cosim's experiment annotation, checked for shape; None if the SSD has none."""
-    where = f"{package.path}: annotation {ANNOTATION_TYPE}"
-    for annotation in package.ssd.all_annotations():
-        if annotation.type != ANNOTATION_TYPE:
-            continue
+    where = f"{package.path}: {package.ssd_name}: annotation {ANNOTATION_TYPE}"
+    ours = [annotation for annotation in package.ssd.all_annotations() if annotation.type == ANNOTATION_TYPE]
+    if len(ours) > 1:
+        raise InputError(f"{where}: given {len(ours)} times; expected one (it holds the run settings)")
+    for annotation in ours:
         payload = annotation.content
         if payload is not None and payload.tag != f"{{{COSIM_NS}}}Experiment":
             payload = None
         try:
-            data = json.loads(payload.text if payload is not None else "")
+            data = json.loads(payload.text if payload is not None else "", object_pairs_hook=_object_without_repeats)
+        except _DuplicateKey as e:
+            raise InputError(f"{where}: {e}") from None
         except (TypeError, ValueError) as e:
             raise InputError(f"{where}: not valid JSON: {e}") from None
         except RecursionError:

@@ -39,21 +39,26 @@ class Annotation:
 @dataclass
 class Connector:
     """One variable a component shows to the system. `type` None: the FMU's own type applies;
-    `unit` is a name defined in the SSD's units (Real only)."""
+    `unit` is a name defined in the SSD's units (Real only); `line`: where the SSD declares it, if
+    read from one."""
 
     name: str
     kind: str  # input, output, parameter, calculatedParameter or inout
     type: str | None = None  # Real, Integer, Boolean, String, Enumeration or Binary
     unit: str | None = None
+    line: int | None = None
 
 
 @dataclass
 class Parameter:
-    """One value of a parameter set; `name` is relative to its binding's prefix."""
+    """One value of a parameter set; `name` is relative to its binding's prefix. `unit`: the unit the
+    value is given in, if it says (cosim converts none); `line`: where its file gives it, if read."""
 
     name: str
     type: ValueType
     value: float | int | bool | str
+    unit: str | None = None
+    line: int | None = None
 
 
 @dataclass

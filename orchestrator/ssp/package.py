@@ -12,6 +12,7 @@ from orchestrator.errors import InputError, reading
 from orchestrator.fmu.archive import refuse_unless_regular_file
 from orchestrator.ssp import SSD_SUFFIX
 from orchestrator.ssp.convert import description_of, run_config_data
+from orchestrator.ssp.fmu_check import check_against_fmus
 from orchestrator.ssp.model import SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS
 from orchestrator.ssp.read import read_package
 from orchestrator.ssp.write import check_target, write_package
@@ -61,8 +62,6 @@ def read_ssp(path: str | Path, overrides: list[str] | None = None,
             data = run_config_data(package)
     except (ValueError, TypeError, KeyError, AttributeError) as e:  # a structure no check foresaw
         raise InputError(f"{path}: malformed System Structure Package ({type(e).__name__}: {e})") from None
-    for line in package.notices.lines():
-        print(f"warning: {line}", file=warnings or sys.stderr)
     loaded = LoadedConfig(data, path, _origins(data, str(path)))
     for override in overrides or []:
         apply_override(loaded, override)
@@ -70,4 +69,8 @@ def read_ssp(path: str | Path, overrides: list[str] | None = None,
         raise InputError(f"{path}{': ' + SSD_MEMBER if path.suffix.lower() != SSD_SUFFIX else ''}: "
                          "DefaultExperiment has no stopTime; "
                          "give one with --set experiment.stop=T")
-    return parse_run_config(loaded), loaded
+    config = parse_run_config(loaded)
+    check_against_fmus(package, {name: Path(spec.fmu) for name, spec in config.components.items()})
+    for line in package.notices.lines():
+        print(f"warning: {line}", file=warnings or sys.stderr)
+    return config, loaded

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import re
 import zipfile
+from xml.parsers import expat
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -62,6 +63,12 @@ class _Source:
     ssd_name: str
     contained: bool
     notices: Notices = field(default_factory=Notices)
+    lines: dict[ET.Element, int] = field(default_factory=dict)  # element -> its line in its file
+
+    def at(self, element: ET.Element) -> str:
+        """' (line N)' where `element`'s file has it, '' when unknown."""
+        line = self.lines.get(element)
+        return f" (line {line})" if line is not None else ""
 
 
 @dataclass
@@ -73,6 +80,7 @@ class Package:
     directory: Path
     ssd: SystemStructureDescription
     notices: Notices = field(default_factory=Notices)
+    ssd_name: str = SSD_MEMBER  # the SSD's file name in `directory`, for messages
 
     def file(self, uri: str) -> Path:
         """The file a (checked) relative URI of the SSD names."""
@@ -114,6 +122,37 @@ def _declare_known_prefixes(data: bytes) -> tuple[bytes, list[str]] | None:
     return data[:root.end()] + declarations + data[root.end():], missing
 
 
+def _expat_name(raw: str) -> str:
+    """expat's 'namespace}local' as ElementTree's '{namespace}local'."""
+    return "{" + raw if "}" in raw else raw
+
+
+def _parse_with_lines(data: bytes, lines: dict[ET.Element, int]) -> ET.Element:
+    """The document's root as ElementTree builds it (no comments or processing instructions), each
+    element's line recorded in `lines`; ET.ParseError as ElementTree raises it. expat, as under
+    ElementTree, refuses entity expansion bombs (its amplification limit)."""
+    builder = ET.TreeBuilder()
+    parser = expat.ParserCreate(namespace_separator="}")
+
+    def start(tag: str, attributes: dict[str, str]) -> None:
+        element = builder.start(_expat_name(tag), {_expat_name(k): v for k, v in attributes.items()})
+        lines[element] = parser.CurrentLineNumber
+
+    def skipped(name: str, is_parameter_entity: bool) -> None:
+        raise ET.ParseError(f"undefined entity &{name};: line {parser.CurrentLineNumber}")
+
+    parser.buffer_text = True
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda tag: builder.end(_expat_name(tag))
+    parser.CharacterDataHandler = builder.data
+    parser.SkippedEntityHandler = skipped
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as e:
+        raise ET.ParseError(str(e)) from None
+    return builder.close()
+
+
 def _parse_xml(src: _Source, member: str) -> ET.Element:
     """A member's XML root; expat refuses entity expansion bombs as unreadable XML. The SSP and OSP
     prefixes used without their namespace declaration (which tools that match prefixes, not
@@ -124,13 +163,13 @@ def _parse_xml(src: _Source, member: str) -> ET.Element:
         raise InputError(f"{src.label}: the package has no {member}")
     data = file.read_bytes()
     try:
-        return ET.fromstring(data)
+        return _parse_with_lines(data, src.lines)
     except ET.ParseError as e:
         error = e
     repaired = _declare_known_prefixes(data) if "unbound prefix" in str(error) else None
     if repaired is not None:
         try:
-            root = ET.fromstring(repaired[0])
+            root = _parse_with_lines(repaired[0], src.lines)
         except ET.ParseError:
             pass
         else:
@@ -175,7 +214,9 @@ def _refuse_unsupported(src: _Source, system: ET.Element) -> None:
 
 
 def _parameter(src: _Source, where: str, parameter: ET.Element) -> Parameter:
+    """One ssv:Parameter's value, with the unit it says it is given in (ssv:Real only) and its line."""
     name = parameter.get("name", "")
+    line = src.lines.get(parameter)
     for kind in _VALUE_TYPES:
         entry = parameter.find(_q(SSV_NS, kind))
         if entry is None:
@@ -185,17 +226,17 @@ def _parameter(src: _Source, where: str, parameter: ET.Element) -> Parameter:
             raise InputError(f"{src.label}: {where}: ssv:{kind} has no value")
         try:
             if kind == "Real":
-                return Parameter(name, kind, float(raw.replace("INF", "inf")))
+                return Parameter(name, kind, float(raw.replace("INF", "inf")), entry.get("unit"), line)
             if kind == "Integer":
-                return Parameter(name, kind, int(raw))
+                return Parameter(name, kind, int(raw), line=line)
             if kind == "Boolean":
                 if raw.strip() not in ("true", "false", "1", "0"):
                     raise ValueError(raw)
-                return Parameter(name, kind, raw.strip() in ("true", "1"))
+                return Parameter(name, kind, raw.strip() in ("true", "1"), line=line)
         except ValueError:
             raise InputError(f"{src.label}: {where}: '{raw}' is not a valid {kind}") from None
         if kind == "String":
-            return Parameter(name, kind, raw)
+            return Parameter(name, kind, raw, line=line)
         raise InputError(f"{src.label}: {where}: {kind} parameter values are not supported")
     raise InputError(f"{src.label}: {where}: no value (expected ssv:Real, Integer, Boolean or String)")
 
@@ -212,11 +253,17 @@ class _Binding:
     def read(self, src: _Source, check_name: Callable[[str, str], None] | None = None) -> ParameterBinding:
         """The binding with its values; `check_name(full name, origin)` may refuse a parameter first."""
         values = ParameterSet(self.parameter_set.get("name", ""), version=self.parameter_set.get("version", "1.0"))
+        first_at: dict[str, ET.Element] = {}
         for parameter in self.parameter_set.iter(_q(SSV_NS, "Parameter")):
             full = self.prefix + parameter.get("name", "")
+            where = f"{self.origin}: parameter '{full}'"
+            if full in first_at:
+                raise InputError(f"{src.label}: {where}{src.at(parameter)}: given a second time in one parameter "
+                                 f"set (first at line {src.lines.get(first_at[full], '?')}); expected each parameter once")
+            first_at[full] = parameter
             if check_name is not None:
                 check_name(full, self.origin)
-            values.parameters.append(_parameter(src, f"{self.origin}: parameter '{full}'", parameter))
+            values.parameters.append(_parameter(src, where, parameter))
         return ParameterBinding(values, self.source, self.prefix)
 
 
@@ -252,15 +299,20 @@ def _annotations(element: ET.Element) -> list[Annotation]:
             for annotation in element.findall(f"{_q(SSD_NS, 'Annotations')}/{_q(SSC_NS, 'Annotation')}")]
 
 
-def _connectors(element: ET.Element) -> list[Connector]:
-    """The connectors as declared; cosim takes variables from the FMU, so nothing here is refused."""
-    connectors = []
+def _connectors(src: _Source, where: str, element: ET.Element) -> list[Connector]:
+    """The connectors as declared, each name once (they are checked against the FMU later)."""
+    connectors: dict[str, Connector] = {}
     for connector in element.findall(f"{_q(SSD_NS, 'Connectors')}/{_q(SSD_NS, 'Connector')}"):
+        name = connector.get("name", "")
+        if name in connectors:
+            first = connectors[name].line
+            raise InputError(f"{src.label}: {where}: Connector '{name}'{src.at(connector)}: declared a second time"
+                             f"{f' (first at line {first})' if first else ''}; expected each connector once")
         typed = next((child for child in connector if child.tag in {_q(SSC_NS, t) for t in _VALUE_TYPES}), None)
-        connectors.append(Connector(connector.get("name", ""), connector.get("kind", ""),
-                                    None if typed is None else typed.tag.rsplit("}", 1)[-1],
-                                    None if typed is None else typed.get("unit")))
-    return connectors
+        connectors[name] = Connector(name, connector.get("kind", ""),
+                                     None if typed is None else typed.tag.rsplit("}", 1)[-1],
+                                     None if typed is None else typed.get("unit"), src.lines.get(connector))
+    return list(connectors.values())
 
 
 def _components(src: _Source, system: ET.Element) -> list[Component]:
@@ -281,7 +333,7 @@ def _components(src: _Source, system: ET.Element) -> list[Component]:
             raise InputError(f"{src.label}: {where}: no source")
         _member(src, source, where)
         bindings = [binding.read(src) for binding in _bindings(src, element, where)]
-        components[name] = Component(name, source, _connectors(element), bindings, _annotations(element))
+        components[name] = Component(name, source, _connectors(src, where, element), bindings, _annotations(element))
     if not components:
         raise InputError(f"{src.label}: {src.ssd_name}: the system has no components")
     return list(components.values())
@@ -310,10 +362,13 @@ def _attribute_number(src: _Source, where: str, element: ET.Element, name: str, 
         raise InputError(f"{src.label}: {where}: {name}=\"{raw}\" is not a number") from None
 
 
-def _connections(src: _Source, system: ET.Element, names: list[str]) -> list[Connection]:
+def _connections(src: _Source, system: ET.Element, components: list[Component]) -> list[Connection]:
+    """The connections, each between connectors its components declare."""
+    names = [component.name for component in components]
+    declared = {component.name: [connector.name for connector in component.connectors] for component in components}
     connections = []
     for k, connection in enumerate(system.iterfind(f"{_q(SSD_NS, 'Connections')}/{_q(SSD_NS, 'Connection')}")):
-        where = f"{src.ssd_name}: Connection {k}"
+        where = f"{src.ssd_name}: Connection {k}{src.at(connection)}"
         ends = []
         for side in ("start", "end"):
             element, connector = connection.get(f"{side}Element"), connection.get(f"{side}Connector")
@@ -325,6 +380,10 @@ def _connections(src: _Source, system: ET.Element, names: list[str]) -> list[Con
                                  f"system{did_you_mean(element, names)}; components: {', '.join(names)}")
             if not connector:
                 raise InputError(f"{src.label}: {where}: no {side}Connector")
+            if connector not in declared[element]:
+                raise InputError(f"{src.label}: {where}: {side}Connector '{connector}' is not a connector Component "
+                                 f"'{element}' declares{did_you_mean(connector, declared[element])}; expected one of "
+                                 f"its ssd:Connectors ({_listed(declared[element])})")
             ends.append((element, connector))
         arrow = f"{'.'.join(ends[0])} -> {'.'.join(ends[1])}"
         for child in connection:
@@ -342,6 +401,13 @@ def _connections(src: _Source, system: ET.Element, names: list[str]) -> list[Con
                              "and offset 0)")
         connections.append(Connection(*ends[0], *ends[1]))
     return connections
+
+
+def _listed(names: list[str], most: int = 8) -> str:
+    """'a, b, c' of at most `most` names, then how many more."""
+    if not names:
+        return "it declares none"
+    return ", ".join(names[:most]) + (f" and {len(names) - most} more" if len(names) > most else "")
 
 
 # Children of ssd:Connection that do not change the value passed (drawing and tool data).
@@ -542,15 +608,19 @@ def read_package(path: Path) -> Package:
                          f"supported; cosim reads SSP {', '.join(SUPPORTED_SSD_VERSIONS)}" if version is not None else
                          f"{src.label}: {src.ssd_name}: ssd:SystemStructureDescription has no version attribute; "
                          "expected version=\"1.0\"")
-    element = root.find(_q(SSD_NS, "System"))
-    if element is None:
+    systems = root.findall(_q(SSD_NS, "System"))
+    if not systems:
         raise InputError(f"{src.label}: {src.ssd_name}: no ssd:System")
+    if len(systems) > 1:
+        raise InputError(f"{src.label}: {src.ssd_name}: a second ssd:System '{systems[1].get('name', '')}'"
+                         f"{src.at(systems[1])}; expected one system (an SSD describes one system)")
+    element = systems[0]
     _refuse_unsupported(src, element)
     components = _components(src, element)
     names = [component.name for component in components]
     system = System(element.get("name", ""), element.get("description", ""), components,
                     parameter_bindings=_system_bindings(src, element, names))
-    system.connections = _connections(src, element, names)
+    system.connections = _connections(src, element, components)
     system.annotations = _annotations(element)
     ssd = SystemStructureDescription(
         root.get("name", ""), system, root.get("version", ""), root.get("generationTool"),
@@ -558,4 +628,4 @@ def read_package(path: Path) -> Package:
     ssd.master_step_size = _master_step_size(src, ssd)
     _note_drawings(src, root)
     _check_units(src, ssd)
-    return Package(path, src.directory, ssd, src.notices)
+    return Package(path, src.directory, ssd, src.notices, src.ssd_name)
