@@ -107,12 +107,24 @@ def _locked(folder: Path) -> Iterator[None]:
         os.close(fd)
 
 
+_MAX_MARKER_BYTES = 1 << 24  # a marker lists a few file names
+
+
 def written_files(path: Path) -> list[str] | None:
-    """The files cosim wrote into result folder `path` (its marker), or None if it has no marker."""
+    """The files cosim wrote into result folder `path` (its marker), or None if it has no marker
+    that is a plain file of cosim's (a link or a named pipe is none; it is never opened blocking)."""
     try:
-        return list(json.loads((path / MARKER).read_text())["files"])
+        fd = os.open(path / MARKER, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        return list(json.loads(os.read(fd, _MAX_MARKER_BYTES).decode())["files"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
+    finally:
+        os.close(fd)
 
 
 def foreign_files(path: Path) -> list[str]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import sys
 import threading
 import time
@@ -29,7 +30,7 @@ from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_
 from orchestrator.metrics.run_metrics import preload as preload_metrics
 from orchestrator.provenance import git_revision, host, process_start_time, versions
 from orchestrator.stop_signals import InterruptFlag
-from orchestrator.study.result_folder import ResultFolder, add_written_file, written_files
+from orchestrator.study.result_folder import MARKER, ResultFolder, add_written_file, written_files
 from orchestrator.ssp import is_ssp
 from orchestrator.system import System, build_system
 
@@ -268,15 +269,81 @@ def _metrics(prepared: PreparedRun, result: RunResult, frame: pd.DataFrame) -> t
     return metrics, None
 
 
+def _refuse_unless_plain_file(path: Path) -> None:
+    """InputError unless `path` is a regular file, not a link (cosim writes only plain files into a
+    result folder); judged without opening it, so a named pipe cannot make the command wait."""
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        raise InputError(f"{path.parent}: no {path.name} (is this a result folder of 'cosim run'?)") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot be read ({e.strerror})") from None
+    if not stat.S_ISREG(mode):
+        kind = ("a symbolic link" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
+                else "a named pipe" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device")
+        raise InputError(f"{path}: is {kind}, not a regular file; cosim writes only plain files into a result "
+                         "folder, so this is not one as cosim wrote it; nothing written")
+
+
+def _recorded_status(record: Path) -> str | None:
+    """The status run.json gives ('ok': the run reached experiment.stop), None without one."""
+    if not os.path.lexists(record):
+        return None
+    _refuse_unless_plain_file(record)
+    try:
+        status = json.loads(record.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return status if isinstance(status, str) else None
+
+
+def check_series_times(series: Path, times: np.ndarray, config: RunConfig, status: str | None = None) -> None:
+    """InputError unless `times` (s) is the time column a run of `config` records: from
+    experiment.start, a row every record.decimation steps of experiment.step, ending at most at
+    experiment.stop (the last row may fall on any step: a run that ended early records there), and
+    at experiment.stop itself when run.json's `status` says the run got there ('ok')."""
+    experiment = config.experiment
+    start, step, interval = experiment.start, experiment.step, experiment.step * config.record.decimation
+    settings = (f"experiment.start {start:g} s, experiment.step {step:g} s and record.decimation "
+                f"{config.record.decimation} in config.yaml")
+    if times.dtype.kind != "f" or times.size == 0:
+        raise InputError(f"{series}: the time column is {'empty' if times.size == 0 else f'of type {times.dtype}'}; "
+                         f"expected seconds as floating-point numbers, from {settings}")
+    on_grid = times[:-1] if times.size > 1 else times
+    expected = start + interval * np.arange(on_grid.size)
+    tolerance = 1e-3 * step + 1e-12 * np.abs(expected)
+    off = np.flatnonzero(~(np.abs(on_grid - expected) <= tolerance))
+    if off.size:
+        k = int(off[0])
+        raise InputError(f"{series}: row {k} is at t = {on_grid[k]:.9g} s, where a run with {settings} records "
+                         f"t = {expected[k]:.9g} s; the series does not belong to this config")
+    last, previous = float(times[-1]), float(on_grid[-1])
+    steps = (last - start) / step
+    if times.size > 1 and not (previous < last <= previous + interval + 1e-3 * step
+                               and abs(steps - round(steps)) <= 1e-3 + 1e-12 * abs(steps)):
+        raise InputError(f"{series}: the last row is at t = {last:.9g} s, which is not a step of a run with "
+                         f"{settings} after the row before it (t = {previous:.9g} s)")
+    if experiment.stop is not None and last > experiment.stop + 1e-3 * step:
+        raise InputError(f"{series}: the series ends at t = {last:.9g} s, after experiment.stop "
+                         f"{experiment.stop:g} s in config.yaml; the series does not belong to this config")
+    if status == "ok" and experiment.stop is not None:
+        rows = round((experiment.stop - start) / step) // config.record.decimation + 1
+        if times.size != rows:
+            raise InputError(f"{series}: {times.size} rows, ending at t = {last:.9g} s, but run.json says the run "
+                             f"finished (status ok), and a run to experiment.stop {experiment.stop:g} s with "
+                             f"{settings} records {rows}; the series does not belong to this run")
+
+
 def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: TextIO | None = None) -> int:
     """`cosim metrics DIR`: recompute DIR/metrics.json from DIR/timeseries.parquet with the criteria in
     DIR/config.yaml (after `--set metrics.…` overrides), without re-simulating."""
     stream = stream or sys.stdout
     folder = Path(folder)
     config_file, series = folder / "config.yaml", folder / "timeseries.parquet"
-    for needed in (config_file, series):
-        if not needed.is_file():
-            raise InputError(f"{folder}: no {needed.name} (is this a result folder of 'cosim run'?)")
+    if not folder.is_dir():
+        raise InputError(f"{folder}: not a folder; expected a result folder of 'cosim run'")
+    for needed in (folder / MARKER, config_file, series):
+        _refuse_unless_plain_file(needed)
     if written_files(folder) is None:
         raise InputError(f"{folder}: not a result folder of cosim (no .cosim-result marker); nothing written")
     target = folder / "metrics.json"
@@ -297,6 +364,7 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
         raise InputError(f"{series}: not a readable Parquet time series ({type(e).__name__}: {e})") from None
     if "time" not in frame.columns:
         raise InputError(f"{series}: no 'time' column; expected the time series of 'cosim run'")
+    check_series_times(series, frame["time"].to_numpy(), config, _recorded_status(folder / "run.json"))
     metrics = evaluate(frame, config.metrics)
     tmp = folder / f".metrics.json.{os.getpid()}.tmp"
     try:
