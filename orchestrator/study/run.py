@@ -342,8 +342,10 @@ def metrics_of_folder(folder: Path, overrides: list[str] | None = None, stream: 
     config_file, series = folder / "config.yaml", folder / "timeseries.parquet"
     if not folder.is_dir():
         raise InputError(f"{folder}: not a folder; expected a result folder of 'cosim run'")
-    for needed in (folder / MARKER, config_file, series):
+    for needed in (config_file, series):
         _refuse_unless_plain_file(needed)
+    if os.path.lexists(folder / MARKER):
+        _refuse_unless_plain_file(folder / MARKER)
     if written_files(folder) is None:
         raise InputError(f"{folder}: not a result folder of cosim (no .cosim-result marker); nothing written")
     target = folder / "metrics.json"
