@@ -541,6 +541,7 @@ def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, c
     dead = 2**22 + 12345  # above the kernel's default pid_max: no such process
     staging = tmp_path / f".out.staging-{dead}"
     staging.mkdir()
+    (staging / ".cosim-staging").write_text(f"{dead}\ntimeseries.parquet\n")  # its lock, held by nobody
     (staging / "timeseries.parquet").write_text("half written")
     unpacked = Path(tempfile.gettempdir()) / f"cosim-{dead}-road-abc"
     unpacked.mkdir(exist_ok=True)
