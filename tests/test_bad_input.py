@@ -535,7 +535,8 @@ def test_a_full_disk_is_found_before_the_run(fmus, tmp_path, capsys, monkeypatch
 
 def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, capsys):
     """A staging folder of a process that no longer exists is removed by the next run into the same
-    folder, and its unpacked FMUs by the next process that unpacks one; a live process's staging folder makes the run refuse instead."""
+    folder, and its unpacked FMUs by the next process that unpacks one; a staging folder whose lock a
+    running process holds makes the run refuse instead."""
     import tempfile
 
     dead = 2**22 + 12345  # above the kernel's default pid_max: no such process
@@ -553,9 +554,18 @@ def test_what_a_killed_run_left_behind_is_cleaned(fmus, tmp_path, monkeypatch, c
 
     alive = tmp_path / f".busy.staging-{os.getppid()}"
     alive.mkdir()
-    capsys.readouterr()
-    assert main(["run", ISO, *QUICK, "--out", "busy"]) == 2
-    assert "another cosim run" in capsys.readouterr().err and alive.exists() and not (tmp_path / "busy").exists()
+    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, os, sys, time\n"
+                               f"fd = os.open({str(alive / '.cosim-staging')!r}, os.O_RDWR | os.O_CREAT)\n"
+                               "fcntl.lockf(fd, fcntl.LOCK_EX); print('held', flush=True); time.sleep(60)"],
+                              stdout=subprocess.PIPE, text=True)  # a running cosim's lock, in another process
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        capsys.readouterr()
+        assert main(["run", ISO, *QUICK, "--out", "busy"]) == 2
+        assert "another cosim run" in capsys.readouterr().err and alive.exists() and not (tmp_path / "busy").exists()
+    finally:
+        holder.kill()
+        holder.wait()
 
 
 def test_a_scheduler_off_this_machine_without_tls_is_warned_about():
