@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from orchestrator import __version__
-from orchestrator.errors import CosimError, InputError
+from orchestrator.errors import CosimError, InputError, bounded, not_utf8, printable
 from orchestrator.stop_signals import describe, end_command_on_stop_signals, raise_interrupted
 
 
@@ -140,15 +140,55 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _printable_output() -> None:
+    """stdout and stderr show what their encoding cannot (a path under PYTHONIOENCODING=ascii or
+    LANG=C, a name that is not UTF-8) as backslash escapes instead of failing."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            try:
+                reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):  # a closed or detached stream: nothing to print to
+                pass
+
+
+def _refuse_arguments_not_utf8(arguments: list[str]) -> None:
+    """InputError naming the first argument that holds bytes that are not UTF-8: cosim records the
+    names and values it is given in UTF-8 files (config.yaml, run.json), which cannot hold them."""
+    for argument in arguments:
+        if not_utf8(argument):
+            raise InputError(f"argument '{printable(argument)}': not UTF-8 text; cosim records its arguments "
+                             "(values, file and folder names) in UTF-8 files: rename the file or folder, or "
+                             "write the value in UTF-8")
+
+
+def _not_utf8_name(error: UnicodeEncodeError) -> str:
+    """The stretch of text around the bytes that are not UTF-8 in `error`, escaped."""
+    text = error.object if isinstance(error.object, str) else ""
+    return printable(text[max(0, error.start - 40): error.end + 40])
+
+
 def main(argv: list[str] | None = None) -> int:
+    _printable_output()
+    try:
+        _refuse_arguments_not_utf8(sys.argv[1:] if argv is None else argv)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
     args = parser().parse_args(argv)
     try:
         if getattr(args, "out", None) is not None and not args.out.strip():
             raise InputError(f"--out {args.out!r}: empty; give a folder (or leave --out out for the default)")
         return args.func(args)
     except CosimError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {printable(str(e))}", file=sys.stderr)
         return e.exit_code
+    except UnicodeEncodeError as e:  # a name that is not UTF-8, reached through a link or a folder
+        if args.debug or e.reason != "surrogates not allowed":
+            raise
+        print(f"error: a file or folder name that is not UTF-8 text: '{_not_utf8_name(e)}'; cosim writes "
+              "the names it uses into UTF-8 files (config.yaml, run.json): rename it", file=sys.stderr)
+        return 2
     except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM/SIGHUP as `Interrupted`
         signum = getattr(e, "signum", signal.SIGINT)
         print(f"interrupted ({describe(signum)}): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
@@ -160,13 +200,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.debug:
             raise
         where = f"{e.filename}: " if e.filename else ""
-        print(f"error: {where}{e.strerror or e} (cosim {args.command} could not read or write it)", file=sys.stderr)
+        print(printable(bounded(f"error: {where}{e.strerror or e} (cosim {args.command} could not read or write it)")),
+              file=sys.stderr)
         return 2
     except Exception as e:  # a fault of ours, not of the input: one line unless asked for more
         if args.debug:
             raise
-        print(f"error: internal error in cosim {args.command}: {type(e).__name__}: {e} "
-              "(rerun with 'cosim --debug ...' for the traceback)", file=sys.stderr)
+        print(printable(bounded(f"error: internal error in cosim {args.command}: {type(e).__name__}: {e}"))
+              + " (rerun with 'cosim --debug ...' for the traceback)", file=sys.stderr)
         return 1
 
 
