@@ -68,6 +68,21 @@ class _StrictLoader(_SAFE_LOADER):  # type: ignore[misc, valid-type]
         return super().construct_mapping(node, deep=deep)
 
 
+# YAML 1.1, which PyYAML reads, takes 2e5, 1e-2 and 1.0e5 for text (its floats need a dot and a
+# signed exponent); YAML 1.2 and every user mean a number. Every YAML text cosim reads (configs,
+# --set values, vehicle data, variable tables) reads them as numbers, and writes a text that looks
+# like one quoted.
+_EXPONENT_FLOAT = re.compile(r"^[-+]?([0-9][0-9_]*(\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789."))
+
+
+class _Dumper(_YAML_DUMPER):  # type: ignore[misc, valid-type]
+    """The safe dumper, quoting a text that `load_yaml` would read as a number."""
+
+
+_Dumper.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT, list("-+0123456789."))
+
+
 def load_yaml(text: str) -> Any:
     """`yaml.safe_load`, with libyaml where available; YamlInputError for a duplicate key or
     collections nested more than MAX_YAML_DEPTH deep."""
@@ -97,7 +112,7 @@ def _refuse_deep_nesting(text: str) -> None:
 
 def dump_yaml(data: Any) -> str:
     """`yaml.safe_dump(data, sort_keys=False)`, with libyaml where available."""
-    return yaml.dump(data, Dumper=_YAML_DUMPER, sort_keys=False)
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False)
 
 
 @dataclass
@@ -316,8 +331,6 @@ def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Ori
     return merged, origins, locations
 
 
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)$")
-
 # Mappings whose keys are FMI variable names or COMPONENT.VARIABLE ('*' stands for any one key): in
 # `--set`, what follows such a prefix is one key, dots and all (components.m.parameters.mass.m=2).
 _NAME_MAPPINGS = (("components", "*", "parameters"), ("bindings", "*"), ("experiment", "limits"),
@@ -348,8 +361,6 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     except yaml.YAMLError:
         value = raw
     bound_size(value, f"--set {key}")
-    if isinstance(value, str) and _NUMBER.match(value):  # YAML 1.1 reads 4e5 as text; a user means 400000
-        value = float(value)
     return keys, value
 
 

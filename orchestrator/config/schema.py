@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
 from orchestrator.config.validation import Strict, error_origin, key_in_file, validated
@@ -174,6 +174,18 @@ class RunConfig(Strict):
     experiment: Experiment
     record: Record = Field(default_factory=Record)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+
+    @field_validator("record")
+    @classmethod
+    def _decimation_fits(cls, record: Record, info: ValidationInfo) -> Record:
+        experiment = info.data.get("experiment")
+        if experiment is None:  # refused on its own
+            return record
+        steps = max(1, round((experiment.stop - experiment.start) / experiment.step))
+        if record.decimation > steps:
+            raise ValueError(f"decimation {record.decimation:,} is more than the {steps:,} steps of the run (the "
+                             f"series would hold its first sample only); expected at most {steps:,}")
+        return record
 
     @field_validator("components")
     @classmethod

@@ -15,26 +15,60 @@ from typing import Any, Callable, TypeVar
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
 from orchestrator.config.loader import LoadedConfig
-from orchestrator.errors import InputError, did_you_mean
+from orchestrator.errors import InputError, did_you_mean, shown
 
 Model = TypeVar("Model", bound=BaseModel)
 
 
 class Strict(BaseModel):
     """Base of every user-written config model: unknown keys are errors, and so is a NaN or an
-    infinity where a number is expected (a limit of [.nan, .nan] must not switch a check off)."""
+    infinity where a number is expected (a limit of [.nan, .nan] must not switch a check off).
+    Numbers and booleans are strict, under every key alike: a number is a YAML number (2e5 and 1e-2
+    included), not text ("0.01") or a boolean; a boolean is true or false, not 0, 1 or "yes"."""
 
     model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
     @field_validator("*", mode="before")
     @classmethod
-    def _no_boolean_for_a_number(cls, value: Any, info: ValidationInfo) -> Any:
-        """pydantic would read `stop: true` as 1.0; a number field takes numbers only."""
-        if isinstance(value, bool) and info.field_name is not None:
-            annotation = _model_in(cls.model_fields[info.field_name].annotation)
-            if annotation in (int, float):
-                raise ValueError("expected a number, not a boolean")
+    def _strict_numbers_and_booleans(cls, value: Any, info: ValidationInfo) -> Any:
+        if info.field_name is not None:
+            problem = scalar_kind_problem(cls.model_fields[info.field_name].annotation, value)
+            if problem:
+                raise ValueError(problem)
         return value
+
+
+def scalar_kind_problem(annotation: Any, value: Any, where: str = "") -> str | None:
+    """What is wrong with `value` for `annotation` where a number or a boolean is expected (inside
+    lists, tuples and mappings too; `where` is the position inside the field), or None. pydantic would
+    read "0.01" as 0.01, true as 1 and 1 as true."""
+    annotation = _model_in(annotation)
+    at = f"{where}: " if where else ""
+    if annotation in (int, float):
+        if isinstance(value, bool):
+            return f"{at}expected a number, not a boolean"
+        if isinstance(value, str):
+            return f"{at}expected a number, found the text {shown(value)} (write a number without quotes)"
+        return None
+    if annotation is bool:
+        if not isinstance(value, bool):
+            return f"{at}expected true or false, found {shown(value)}"
+        return None
+    origin, arguments = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin in (list, tuple) and isinstance(value, (list, tuple)) and arguments:
+        for k, item in enumerate(value):
+            item_annotation = arguments[min(k, len(arguments) - 1)] if origin is tuple else arguments[0]
+            if item_annotation is Ellipsis:
+                item_annotation = arguments[0]
+            problem = scalar_kind_problem(item_annotation, item, f"{where}[{k}]" if where else f"[{k}]")
+            if problem:
+                return problem
+    elif origin is dict and isinstance(value, dict) and len(arguments) == 2:
+        for key, item in value.items():
+            problem = scalar_kind_problem(arguments[1], item, f"{where}.{key}" if where else str(key))
+            if problem:
+                return problem
+    return None
 
 
 def _model_in(annotation: Any) -> Any:
@@ -96,9 +130,11 @@ def explain(error: dict, model: type[BaseModel], where: str | None = None) -> st
         return (f"{where}: unknown key{did_you_mean(str(loc[-1]), options)}"
                 + (f"; expected one of {', '.join(options)}" if options else ""))
     value = error.get("input")
-    shown = "" if kind == "missing" or isinstance(value, (dict, list)) else f" (found {value!r})"
+    found = "" if kind == "missing" or isinstance(value, (dict, list)) else f" (found {shown(value)})"
     message = error["msg"].removeprefix("Value error, ")  # a check of ours words its own message
-    return f"{where}: {message}{shown}"
+    if kind == "value_error" and "found" in message:  # a check of ours that names the value itself
+        found = ""
+    return f"{where}: {message}{found}"
 
 
 def validated(model: type[Model], data: dict[str, Any], origin: str | Callable[[dict], str],

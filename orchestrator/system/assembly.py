@@ -12,7 +12,7 @@ from typing import Any
 from orchestrator.config.input_file import InputTable, read_input_file
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.schema import Connection, RunConfig
-from orchestrator.errors import InputError, did_you_mean
+from orchestrator.errors import InputError, did_you_mean, shown
 from orchestrator.fmu.archive import UnpackedFmu, unpack
 from orchestrator.fmu.model_table import allowed_in
 from orchestrator.system.bindings import Key, bound_values, read_bindings
@@ -72,6 +72,21 @@ def _origin(loaded: LoadedConfig, *keys: str) -> str:
     return loaded.where(tuple(keys))
 
 
+def _not_a(expected: str, value: Any) -> str:
+    """'X is not EXPECTED', saying when X is text (a quoted number is text in YAML)."""
+    if isinstance(value, str) and expected != "true or false" and _reads_as_number(value):
+        return f"the text {shown(value)} is not {expected} (write the number without quotes)"
+    return f"{shown(value)} is not {expected}"
+
+
+def _reads_as_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _check_parameter(component: Component, name: str, value: Any, where: str) -> Any:
     variables = component.fmu.variables
     parameters = [v.name for v in variables.values() if v.causality == "parameter"]
@@ -82,24 +97,26 @@ def _check_parameter(component: Component, name: str, value: Any, where: str) ->
     kind = variable.type
     if kind == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"{where}: {value!r} is not a number (Real parameter, unit {variable.unit})")
+            raise InputError(f"{where}: {_not_a('a number', value)} (Real parameter, unit {variable.unit})")
         value = float(value)
     elif kind in ("Integer", "Enumeration"):
+        if isinstance(value, float) and value.is_integer():  # 2e5, as a number config key reads it
+            value = int(value)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise InputError(f"{where}: {value!r} is not an integer (Integer parameter)")
+            raise InputError(f"{where}: {_not_a('an integer', value)} (Integer parameter)")
         if not -2**31 <= value < 2**31:  # fmi2Integer is a 32-bit int
             raise InputError(f"{where}: {value} does not fit an FMI Integer (-2147483648 to 2147483647)")
     elif kind == "Boolean":
         if not isinstance(value, bool):
-            raise InputError(f"{where}: {value!r} is not true or false (Boolean parameter)")
+            raise InputError(f"{where}: {_not_a('true or false', value)} (Boolean parameter)")
     elif kind == "String":
         if not isinstance(value, str):
-            raise InputError(f"{where}: {value!r} is not text (String parameter)")
+            raise InputError(f"{where}: {shown(value)} is not text (String parameter)")
         if "\0" in value:
-            raise InputError(f"{where}: {value!r} holds a NUL character")
+            raise InputError(f"{where}: {shown(value)} holds a NUL character")
         allowed = allowed_in(variable.description)
         if allowed is not None and value not in allowed:
-            raise InputError(f"{where}: '{value}' is not one of {', '.join(allowed)}{did_you_mean(value, allowed)} "
+            raise InputError(f"{where}: {shown(value)} is not one of {', '.join(allowed)}{did_you_mean(value, allowed)} "
                              f"(String parameter of {component.fmu.path.name})")
         if value and os.path.exists(value) and not os.path.isfile(value):  # an FMU would block on a FIFO
             raise InputError(f"{where}: '{value}' is not a regular file (a folder, a device or a pipe); "
