@@ -15,11 +15,12 @@ import copy
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Iterator
 from typing import Any
 
 import yaml
 
-from orchestrator.errors import InputError, did_you_mean, reading
+from orchestrator.errors import InputError, did_you_mean, reading, shown
 
 Origins = dict[tuple[str, ...], str]
 Locations = dict[tuple[str, ...], tuple[str, ...]]
@@ -145,38 +146,69 @@ class LoadedConfig:
         return f"{self.origin(key_path)}: {'.'.join(self.key_in_file(key_path))}"
 
 
-# A configuration is a few kB; these bounds stop a device, a huge file or a YAML alias bomb (a few
-# hundred bytes that expand to billions of nodes) before they cost memory or time.
+# A configuration is a few kB (the largest shipped one, with its includes, holds some 1 500 values
+# in 5 files); these bounds stop a device, a huge file, a YAML alias bomb (a few hundred bytes that
+# expand to billions of nodes) or an include fan-out (small files each including the next ten times)
+# before they cost memory or time. The bytes, values and files bound a configuration with all its
+# includes: reading, merging and writing it back into config.yaml costs some 50 us a value.
 MAX_CONFIG_BYTES = 16 * 2**20
-MAX_CONFIG_NODES = 1_000_000
+MAX_CONFIG_NODES = 100_000
 MAX_INCLUDE_DEPTH = 32
+MAX_INCLUDED_FILES = 100
+
+
+@dataclass
+class _ReadBudget:
+    """What reading one configuration with its includes has cost so far: files, bytes and values."""
+
+    files: int = 0
+    bytes: int = 0
+    values: int = 0
 
 
 def read_yaml_mapping(path: Path, what: str = "configuration file") -> dict[str, Any]:
     """A YAML file whose top level is a mapping (an empty file is {}); InputError naming the file."""
+    return _read_yaml_mapping(path, what, _ReadBudget())[0]
+
+
+def _read_yaml_mapping(path: Path, what: str, budget: _ReadBudget) -> tuple[dict[str, Any], int]:
+    """`read_yaml_mapping`, and the number of values read; the bytes and values count against
+    `budget` (InputError when it is spent)."""
     try:
         if path.is_symlink() and not path.exists():
             raise InputError(f"{path}: a symbolic link to nothing (or a loop of links)")
         if not path.is_file():
             raise InputError(f"{path}: {what} not found" if not path.exists() else
                              f"{path}: not a regular file; expected a YAML {what}")
-        if path.stat().st_size > MAX_CONFIG_BYTES:
-            raise InputError(f"{path}: {path.stat().st_size / 2**20:.0f} MiB; a {what} is at most "
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise InputError(f"{path}: {size / 2**20:.0f} MiB; a {what} is at most "
                              f"{MAX_CONFIG_BYTES // 2**20} MiB")
+        if budget.bytes + size > MAX_CONFIG_BYTES:
+            raise InputError(f"{path}: with the files read before it, more than {MAX_CONFIG_BYTES // 2**20} MiB; "
+                             f"a configuration with its includes is at most {MAX_CONFIG_BYTES // 2**20} MiB")
         raw = path.read_bytes()
     except OSError as e:
         raise InputError(f"{path}: cannot read ({e.strerror})") from None
+    budget.bytes += len(raw)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise InputError(f"{path}: not UTF-8 text (byte {e.start} is {raw[e.start:e.start + 1]!r}); "
                          f"expected a YAML {what}") from None
-    return yaml_mapping(text, str(path))
+    data, values = _yaml_mapping(text, str(path), MAX_CONFIG_NODES - budget.values)
+    budget.values += values
+    return data, values
 
 
 def yaml_mapping(text: str, name: str) -> dict[str, Any]:
     """`text` parsed as YAML whose top level is a mapping, its expanded size bounded; `name` says
     where it came from in errors."""
+    return _yaml_mapping(text, name, MAX_CONFIG_NODES)[0]
+
+
+def _yaml_mapping(text: str, name: str, values_left: int) -> tuple[dict[str, Any], int]:
+    """`yaml_mapping` holding at most `values_left` values, and the number it holds."""
     try:
         with reading(name):
             data = load_yaml(text)
@@ -184,25 +216,29 @@ def yaml_mapping(text: str, name: str) -> dict[str, Any]:
         raise InputError(f"{name}:{e.line}: {e.problem}") from None
     except yaml.YAMLError as e:
         raise InputError(f"{name}: not valid YAML: {e}") from None
-    bound_size(data, name)
+    values = bound_size(data, name, values_left)
     if data is None:
-        return {}
+        return {}, values
     if not isinstance(data, dict):
         raise InputError(f"{name}: expected a mapping at the top level, found {type(data).__name__}")
-    return data
+    return data, values
 
 
-def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
-    """InputError when `data`, with every YAML alias expanded, holds more than `limit` nodes, or
-    nests more than MAX_YAML_DEPTH deep (the walk stops at the limit, so a bomb costs no more than
-    that, and the recursive copies and merges that follow stay within Python's stack)."""
+def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> int:
+    """The number of nodes of `data`, with every YAML alias expanded; InputError when it holds more
+    than `limit`, or nests more than MAX_YAML_DEPTH deep (the walk stops at the limit, so a bomb
+    costs no more than that, and the recursive copies and merges that follow stay within Python's
+    stack)."""
     count, stack = 0, [(data, 0)]
     while stack:
         node, depth = stack.pop()
         count += 1
         if count > limit:
-            raise InputError(f"{name}: expands to more than {limit:,} values (YAML aliases repeated "
-                             "inside each other?); a configuration is far smaller")
+            raise InputError(f"{name}: with the other files of this configuration, more than "
+                             f"{MAX_CONFIG_NODES:,} values (YAML aliases repeated inside each other?); a "
+                             "configuration is far smaller" if limit < MAX_CONFIG_NODES else
+                             f"{name}: expands to more than {limit:,} values (YAML aliases repeated inside "
+                             "each other?); a configuration is far smaller")
         if depth > MAX_YAML_DEPTH:
             raise InputError(f"{name}: values nested more than {MAX_YAML_DEPTH} deep (YAML aliases "
                              "inside each other?); a configuration nests a few levels")
@@ -211,6 +247,7 @@ def bound_size(data: Any, name: str, limit: int = MAX_CONFIG_NODES) -> None:
             stack.extend((child, depth + 1) for child in node.values())
         elif isinstance(node, list):
             stack.extend((child, depth + 1) for child in node)
+    return count
 
 
 def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
@@ -264,10 +301,11 @@ def _merge(target: dict, source: dict, written_by: str | tuple[Origins, Location
                 _copy_origins(item, written_by, origins, locations, key_path + (str(start + k),),
                               source_path + (str(k),))
         else:
+            replaced = target.get(key)
             target[key] = copy.deepcopy(value)
-            for written in (origins, locations):
-                for existing in [p for p in written if p[: len(key_path)] == key_path]:
-                    del written[existing]
+            for existing in _key_paths(replaced, key_path):  # the replaced value's, not a scan of all
+                origins.pop(existing, None)
+                locations.pop(existing, None)
             _copy_origins(value, written_by, origins, locations, key_path, source_path)
 
 
@@ -279,14 +317,27 @@ def _copy_origins(value: Any, written_by: str | tuple[Origins, Locations], origi
             locations[key_path] = source_path
         return
     included_origins, included_locations = written_by
-    for path, origin in included_origins.items():
-        if path[: len(source_path)] == source_path:
-            origins[key_path + path[len(source_path):]] = origin
-    for path, location in included_locations.items():
-        if path[: len(source_path)] == source_path:
-            locations[key_path + path[len(source_path):]] = location
+    for path in _key_paths(value, source_path):  # every key path the value holds, once
+        below = key_path + path[len(source_path):]
+        if path in included_origins:
+            origins[below] = included_origins[path]
+        if path in included_locations:
+            locations[below] = included_locations[path]
     if key_path != source_path and source_path not in included_locations:
         locations[key_path] = source_path
+
+
+def _key_paths(value: Any, key_path: tuple[str, ...]) -> Iterator[tuple[str, ...]]:
+    """`key_path` and the key path of every value inside `value` (list items by their index), as
+    `_record` writes them."""
+    stack = [(value, key_path)]
+    while stack:
+        node, path = stack.pop()
+        yield path
+        if isinstance(node, dict):
+            stack.extend((child, path + (str(key),)) for key, child in node.items())
+        elif isinstance(node, list):
+            stack.extend((child, path + (str(index),)) for index, child in enumerate(node))
 
 
 def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]) -> None:
@@ -299,9 +350,9 @@ def _record(value: Any, origin: str, origins: Origins, key_path: tuple[str, ...]
             _record(child, origin, origins, key_path + (str(index),))
 
 
-def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Origins, Locations]:
+def _load_file(path: Path, stack: tuple[Path, ...], budget: _ReadBudget) -> tuple[dict[str, Any], Origins, Locations]:
     """The file merged with its includes, the origin of every key path of the result, and the key
-    paths that differ in the files that wrote them."""
+    paths that differ in the files that wrote them; every file read counts against `budget`."""
     try:
         path = path.resolve()
     except (OSError, RuntimeError) as e:  # a symbolic-link loop
@@ -311,12 +362,17 @@ def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Ori
     if path in stack:
         cycle = " -> ".join(str(p) for p in (*stack, path))
         raise InputError(f"{stack[-1]}: include: cycle {cycle}")
-    data = read_yaml_mapping(path)
+    budget.files += 1
+    if budget.files > MAX_INCLUDED_FILES:
+        raise InputError(f"{stack[-1]}: include: '{path}' would be file number {budget.files} read for this "
+                         f"configuration; at most {MAX_INCLUDED_FILES} (files that include the same file "
+                         "several times read it that many times)")
+    data, _ = _read_yaml_mapping(path, "configuration file", budget)
     includes = data.pop("include", [])
     if isinstance(includes, str):
         includes = [includes]
     if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
-        raise InputError(f"{path}: include: expected a file name or a list of file names, found {includes!r}")
+        raise InputError(f"{path}: include: expected a file name or a list of file names, found {shown(includes)}")
     _absolutize_paths(data, path.parent)
     merged: dict[str, Any] = {}
     origins: Origins = {}
@@ -325,7 +381,7 @@ def _load_file(path: Path, stack: tuple[Path, ...]) -> tuple[dict[str, Any], Ori
         target = path.parent / include
         if not target.exists() and not target.is_symlink():
             raise InputError(f"{path}: include: '{include}': configuration file not found ({target.resolve()})")
-        included, included_origins, included_locations = _load_file(target, stack + (path,))
+        included, included_origins, included_locations = _load_file(target, stack + (path,), budget)
         _merge(merged, included, (included_origins, included_locations), origins, locations)
     _merge(merged, data, str(path), origins, locations)
     return merged, origins, locations
@@ -393,7 +449,7 @@ def apply_override(config: LoadedConfig, text: str) -> None:
 def load_config(path: Path | str, overrides: list[str] | None = None) -> LoadedConfig:
     """Read `path` with its includes, then apply the `--set` overrides in order."""
     path = Path(path)
-    data, origins, locations = _load_file(path, ())
+    data, origins, locations = _load_file(path, (), _ReadBudget())
     config = LoadedConfig(data, path.resolve(), origins, locations)
     for override in overrides or []:
         apply_override(config, override)

@@ -93,10 +93,25 @@ class Experiment(Strict):
         return self
 
 
+# Each pattern of record.signals is matched against every Real output of the system (some hundreds);
+# exact names cost nothing, so only the patterns are bounded.
+MAX_SIGNAL_PATTERNS = 1_000
+
+
 class Record(Strict):
     signals: list[str] = Field(default_factory=lambda: ["*.*"])
     decimation: int = Field(1, ge=1)
     csv: bool = Field(False, description="also write the series as timeseries.csv (beside timeseries.parquet)")
+
+    @field_validator("signals")
+    @classmethod
+    def _few_patterns(cls, signals: list[str]) -> list[str]:
+        patterns = {s for s in signals if any(c in s for c in "*?[")}
+        if len(patterns) > MAX_SIGNAL_PATTERNS:
+            raise ValueError(f"{len(patterns):,} different patterns (names holding *, ? or [); expected at most "
+                             f"{MAX_SIGNAL_PATTERNS:,}: list the names, or use fewer patterns ('*.*' records every "
+                             "output)")
+        return signals
 
 
 class Inputs(Strict):

@@ -337,7 +337,10 @@ def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) 
         if v.type == "Real"
     }
     chosen: dict[str, RecordedSignal] = {}
+    first_index = {}  # each pattern once (a list may repeat one), by the index it is first written at
     for k, pattern in enumerate(config.record.signals):
+        first_index.setdefault(pattern, k)
+    for pattern, k in first_index.items():
         if pattern in readable:  # before the glob: '[1]' in a name is not a character class
             matches = [readable[pattern]]
         else:
