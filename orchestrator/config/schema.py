@@ -13,7 +13,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
 from orchestrator.config.validation import Strict, error_origin, key_in_file, validated
-from orchestrator.config.vehicle import Topology
+from orchestrator.config.vehicle import Topology, refuse_changed_vehicle_data
 
 ParameterValue = float | int | bool | str
 
@@ -218,6 +218,9 @@ def parse_run_config(loaded: LoadedConfig) -> RunConfig:
 
 
 def read_run_config(path: str, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
-    """Load, merge, override and validate a run configuration file."""
+    """Load, merge, override and validate a run configuration file that is to be run (its `vehicle:`
+    data must be what the FMUs were built from)."""
     loaded = load_config(path, overrides)
-    return parse_run_config(loaded), loaded
+    config = parse_run_config(loaded)
+    refuse_changed_vehicle_data(loaded, config.vehicle)
+    return config, loaded

@@ -15,10 +15,10 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
-from orchestrator.config.loader import read_yaml_mapping
+from orchestrator.config.loader import LoadedConfig, read_yaml_mapping
 from orchestrator.config.validation import Strict, validated
-from orchestrator.errors import InputError, did_you_mean
-from orchestrator.paths import configs_dir
+from orchestrator.errors import InputError, did_you_mean, shown
+from orchestrator.paths import configs_dir, fmu_src_dir
 
 REFERENCE_PREFIX = "vehicle:"
 
@@ -101,3 +101,80 @@ def resolve_reference(reference: str, where: str, path: Path | None = None) -> f
     if isinstance(node, bool) or not isinstance(node, (int, float)):
         raise InputError(f"{where}: reference '{reference}' is not a number (found {node!r})")
     return float(node)
+
+
+def refuse_changed_vehicle_data(loaded: LoadedConfig, vehicle: dict[str, Any]) -> None:
+    """InputError when a run configuration's `vehicle:` differs from the vehicle file: `cosim build`
+    compiled the file's values into the FMUs' parameter defaults, so a changed value (by `--set
+    vehicle....` or another file) would be recorded in config.yaml without acting on the run. The
+    message names the parameters that read the entry, which a run can set."""
+    if not vehicle:
+        return
+    built_from = load_vehicle()
+    for key_path, value in _leaves(vehicle, ()):
+        node: Any = built_from
+        for key in key_path:
+            node = node.get(key, _MISSING) if isinstance(node, dict) else _MISSING
+        if node is _MISSING or not _same(node, value):
+            was = "is not in" if node is _MISSING else f"differs from {shown(node)} in"
+            raise InputError(
+                f"{loaded.where(('vehicle', *key_path))}: {shown(value)} {was} {vehicle_file()}, the vehicle data "
+                "`cosim build` compiled into the FMUs' parameter defaults; a run cannot change it. "
+                f"{_instead(loaded, key_path)}")
+
+
+_MISSING = object()
+
+
+def _same(built: Any, given: Any) -> bool:
+    """Equal values of one kind (1 and 1.0 are the same number; true is not 1)."""
+    if isinstance(built, bool) or isinstance(given, bool):
+        return type(built) is type(given) and built == given
+    if isinstance(built, (int, float)) and isinstance(given, (int, float)):
+        return built == given
+    return type(built) is type(given) and built == given
+
+
+def _leaves(node: Any, key_path: tuple[str, ...]) -> list[tuple[tuple[str, ...], Any]]:
+    if isinstance(node, dict) and node:
+        return [leaf for key, child in node.items() for leaf in _leaves(child, key_path + (str(key),))]
+    return [(key_path, node)]
+
+
+def _instead(loaded: LoadedConfig, key_path: tuple[str, ...]) -> str:
+    """What to set instead of vehicle data at `key_path`: the parameters that read it."""
+    entry = key_path[:-1] if key_path and key_path[-1] in ("value", "unit", "source") else key_path
+    reference = REFERENCE_PREFIX + ".".join(entry)
+    in_this_run, elsewhere = [], []
+    for model, parameter, per_wheel in _parameters_reading(reference):
+        name = parameter + ("_<wheel>" if per_wheel else "")
+        components = [c for c, spec in (loaded.data.get("components") or {}).items()
+                      if isinstance(spec, dict) and isinstance(spec.get("fmu"), str) and Path(spec["fmu"]).stem == model]
+        in_this_run += [f"components.{c}.parameters.{name}" for c in components]
+        elsewhere.append(f"{name} of {model}.fmu")
+    readers = in_this_run or elsewhere
+    where = f"edit {vehicle_file()} and run 'cosim build'"
+    if not readers:
+        return f"No parameter of cosim's FMUs reads '{reference}'; {where}."
+    return f"Set the parameter that reads '{reference}' instead: {', '.join(readers)} (or {where})."
+
+
+@lru_cache(maxsize=1)
+def _reading_parameters() -> dict[str, list[tuple[str, str, bool]]]:
+    """Reference -> (model, parameter, per wheel) of every row of fmu_src/*/model.yaml whose start
+    is that reference."""
+    found: dict[str, list[tuple[str, str, bool]]] = {}
+    for table in sorted(fmu_src_dir().glob("*/model.yaml")):
+        try:
+            rows = read_yaml_mapping(table, "model table").get("variables") or []
+        except InputError:
+            continue  # a broken table is named when it is built
+        for row in rows:
+            if isinstance(row, dict) and is_reference(row.get("start")) and row.get("causality") == "parameter":
+                found.setdefault(row["start"], []).append((table.parent.name, str(row.get("name")),
+                                                           row.get("per_wheel") is True))
+    return found
+
+
+def _parameters_reading(reference: str) -> list[tuple[str, str, bool]]:
+    return _reading_parameters().get(reference, [])

@@ -23,6 +23,7 @@ from typing import Any
 
 from orchestrator.config.loader import LoadedConfig, Origins, apply_override, load_config
 from orchestrator.config.schema import RunConfig, parse_run_config
+from orchestrator.config.vehicle import refuse_changed_vehicle_data
 from orchestrator.errors import InputError
 from orchestrator.optimize.spec import OptimizeConfig
 
@@ -48,7 +49,9 @@ class BaseRun:
         loaded = LoadedConfig(copy.deepcopy(self.data), Path(self.path), dict(self.origins))
         for override in overrides or []:
             apply_override(loaded, override)
-        return parse_run_config(loaded), loaded
+        config = parse_run_config(loaded)
+        refuse_changed_vehicle_data(loaded, config.vehicle)
+        return config, loaded
 
 
 @dataclass
