@@ -9,11 +9,11 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from orchestrator.config.loader import LoadedConfig, load_config
 from orchestrator.config.validation import Strict, error_origin, key_in_file, validated
-from orchestrator.config.vehicle import Topology
+from orchestrator.config.vehicle import Topology, refuse_changed_vehicle_data
 
 ParameterValue = float | int | bool | str
 
@@ -93,10 +93,25 @@ class Experiment(Strict):
         return self
 
 
+# Each pattern of record.signals is matched against every Real output of the system (some hundreds);
+# exact names cost nothing, so only the patterns are bounded.
+MAX_SIGNAL_PATTERNS = 1_000
+
+
 class Record(Strict):
     signals: list[str] = Field(default_factory=lambda: ["*.*"])
     decimation: int = Field(1, ge=1)
     csv: bool = Field(False, description="also write the series as timeseries.csv (beside timeseries.parquet)")
+
+    @field_validator("signals")
+    @classmethod
+    def _few_patterns(cls, signals: list[str]) -> list[str]:
+        patterns = {s for s in signals if any(c in s for c in "*?[")}
+        if len(patterns) > MAX_SIGNAL_PATTERNS:
+            raise ValueError(f"{len(patterns):,} different patterns (names holding *, ? or [); expected at most "
+                             f"{MAX_SIGNAL_PATTERNS:,}: list the names, or use fewer patterns ('*.*' records every "
+                             "output)")
+        return signals
 
 
 class Inputs(Strict):
@@ -175,6 +190,18 @@ class RunConfig(Strict):
     record: Record = Field(default_factory=Record)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
 
+    @field_validator("record")
+    @classmethod
+    def _decimation_fits(cls, record: Record, info: ValidationInfo) -> Record:
+        experiment = info.data.get("experiment")
+        if experiment is None:  # refused on its own
+            return record
+        steps = max(1, round((experiment.stop - experiment.start) / experiment.step))
+        if record.decimation > steps:
+            raise ValueError(f"decimation {record.decimation:,} is more than the {steps:,} steps of the run (the "
+                             f"series would hold its first sample only); expected at most {steps:,}")
+        return record
+
     @field_validator("components")
     @classmethod
     def _names(cls, v: dict[str, Component]) -> dict[str, Component]:
@@ -191,6 +218,9 @@ def parse_run_config(loaded: LoadedConfig) -> RunConfig:
 
 
 def read_run_config(path: str, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
-    """Load, merge, override and validate a run configuration file."""
+    """Load, merge, override and validate a run configuration file that is to be run (its `vehicle:`
+    data must be what the FMUs were built from)."""
     loaded = load_config(path, overrides)
-    return parse_run_config(loaded), loaded
+    config = parse_run_config(loaded)
+    refuse_changed_vehicle_data(loaded, config.vehicle)
+    return config, loaded
