@@ -9,7 +9,7 @@ against the library's own layout version and struct sizes, and `Failure` against
 from __future__ import annotations
 
 import ctypes
-from ctypes import POINTER, c_char_p, c_double, c_int, c_long, c_size_t, c_uint, c_void_p
+from ctypes import POINTER, c_char_p, c_double, c_int, c_int64, c_long, c_size_t, c_uint, c_void_p
 from pathlib import Path
 from typing import Callable
 
@@ -22,8 +22,22 @@ from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
-LAYOUT_VERSION = 3  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
+LAYOUT_VERSION = 4  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
+
+
+class TypedPorts(ctypes.Structure):
+    _fields_ = [("n", c_int), ("vr", POINTER(c_uint)), ("slot", POINTER(c_int)), ("values", c_void_p)]
+
+
+class StringTable(ctypes.Structure):
+    _fields_ = [
+        ("capacity", c_int64),
+        ("text_capacity", c_int64),
+        ("used", POINTER(c_int64)),
+        ("offset", POINTER(c_int64)),
+        ("text", c_void_p),
+    ]
 
 
 class LoopComponent(ctypes.Structure):
@@ -41,6 +55,19 @@ class LoopComponent(ctypes.Structure):
         ("n_outputs", c_int),
         ("output_vr", POINTER(c_uint)),
         ("output_offset", c_int),
+        ("typed", c_int),
+        ("set_integer", c_void_p),
+        ("get_integer", c_void_p),
+        ("set_boolean", c_void_p),
+        ("get_boolean", c_void_p),
+        ("set_string", c_void_p),
+        ("get_string", c_void_p),
+        ("integer_inputs", TypedPorts),
+        ("boolean_inputs", TypedPorts),
+        ("string_inputs", TypedPorts),
+        ("integer_outputs", TypedPorts),
+        ("boolean_outputs", TypedPorts),
+        ("string_outputs", TypedPorts),
     ]
 
 
@@ -72,6 +99,7 @@ class Stepping(ctypes.Structure):
         ("at_step_start", POINTER(c_double)),
         ("at_previous_step", POINTER(c_double)),
         ("inputs", POINTER(InputTable)),
+        ("strings", POINTER(StringTable)),
     ]
 
 
@@ -135,6 +163,7 @@ class LoopRun(ctypes.Structure):
     _fields_ = [
         ("stepping", Stepping),
         ("inputs", InputTable),
+        ("strings", StringTable),
         ("crash_location", CrashLocation),
         ("call_timer", CallTimer),
         ("limit_checker", LimitChecker),
@@ -144,7 +173,8 @@ class LoopRun(ctypes.Structure):
     ]
 
 
-MIRRORS = (LoopComponent, InputTable, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder, LoopRun)
+MIRRORS = (LoopComponent, InputTable, Stepping, Outcome, CrashLocation, CallTimer, LimitChecker, Progress, Recorder,
+           LoopRun, StringTable, TypedPorts)
 # The call timer times every TIMED_EVERY-th step: four clock reads per component and step cost
 # about 0.3 us of a 10 us step, and the steps are alike.
 TIMED_EVERY = 16
@@ -224,6 +254,8 @@ class NativeMaster:
             c.n_outputs = len(component.output_vrs)
             c.output_vr = self._array(component.output_vrs, np.uint32, c_uint)
             c.output_offset = component.output_offset
+            if component.typed:
+                self._typed(c, slave, component)
         self.order = self._array(loaded.system.order, np.int32, c_int)
         self.record_index = self._array(layout.record_slots, np.int32, c_int)
         self.limit_index = self._array(layout.limit_slots, np.int32, c_int)
@@ -239,6 +271,22 @@ class NativeMaster:
             self.inputs.n_rows = table.time.size
             self.inputs.time = self._array(table.time, np.float64, c_double)
             self.inputs.values = self._array(table.values[:, [d.column for d in driven]], np.float64, c_double)
+
+    def _typed(self, c: LoopComponent, slave, component) -> None:  # noqa: ANN001
+        """The non-Real ports of one component: functions, value references, slots, scratch."""
+        c.typed = 1
+        scratch = {"Integer": ctypes.c_int, "Boolean": ctypes.c_int, "String": c_char_p}  # fmi2Integer, fmi2Boolean, fmi2String
+        for kind in ("Integer", "Boolean", "String"):
+            setattr(c, f"set_{kind.lower()}", _function_address(slave, f"fmi2Set{kind}"))
+            setattr(c, f"get_{kind.lower()}", _function_address(slave, f"fmi2Get{kind}"))
+            for direction, ports in (("inputs", component.typed_inputs[kind]), ("outputs", component.typed_outputs[kind])):
+                target = getattr(c, f"{kind.lower()}_{direction}")
+                target.n = len(ports.vrs)
+                target.vr = self._array(ports.vrs, np.uint32, c_uint)
+                target.slot = self._array(ports.slots, np.int32, c_int)
+                values = (scratch[kind] * max(len(ports.vrs), 1))()
+                self._keep.append(values)
+                target.values = ctypes.cast(values, c_void_p)
 
     def _array(self, values, dtype, ctype):  # noqa: ANN001, ANN202
         array = np.ascontiguousarray(np.asarray(values, dtype=dtype))
@@ -260,8 +308,14 @@ class NativeMaster:
         scratch = np.empty((2, max(buffer.size, 1)))
         for k, slave in enumerate(loaded.slaves):
             self.components[k].component = slave.component
+        loaded.number_strings(buffer, into.strings)
         run = LoopRun()
         run.inputs = self.inputs
+        strings = into.strings
+        run.strings.capacity, run.strings.text_capacity = strings.offset.size, strings.text.size
+        run.strings.used = _pointer(strings.used, c_int64)
+        run.strings.offset = _pointer(strings.offset, c_int64)
+        run.strings.text = strings.text.ctypes.data
         s = run.stepping
         s.n_components = len(system.components)
         s.components = self.components
@@ -309,6 +363,8 @@ class NativeMaster:
             timed_loop_seconds=run.call_timer.timed_loop_seconds,
             step_seconds=dict(zip(names, self.step_seconds.tolist())),
             call_seconds=dict(zip(names, self.call_seconds.tolist())),
+            types=[s.type for s in system.recorded],
+            strings=into.strings.values(),
         )
         result.status, result.reason = ending(outcome, self.loaded, buffer)
         if outcome.failure:

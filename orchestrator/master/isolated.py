@@ -51,14 +51,14 @@ def _child(system: System, master: str, memory: mmap.mmap, connection) -> None: 
         return stop[0]
 
     try:
-        buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
+        buffers = RecordBuffers.allocate(system, memory)
         with Simulator(system) as simulator:
             result = simulator.run(master=master, progress=stopping, into=buffers)
             if stop[0] and result.status == "cancelled":
                 result.status = "interrupted"
                 result.reason = f"interrupted at t = {result.failure_time:.6g} s"
         rows = len(result.time)  # the series is in the shared memory already: send only what describes it
-        connection.send(("result", replace(result, time=np.empty(0), values=np.empty((0, 0))), rows))
+        connection.send(("result", replace(result, time=np.empty(0), values=np.empty((0, 0)), strings=[]), rows))
     except InputError as e:
         connection.send(("input", str(e)))
     except SimulationError as e:
@@ -79,8 +79,8 @@ def run_isolated(system: System, master: str = "native",
     about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT); the child ends
     with the parent.
     `while_running()` is called once the child has started (work of the parent's that can overlap the run)."""
-    memory = mmap.mmap(-1, 8 * RecordBuffers.size(system))
-    buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
+    memory = mmap.mmap(-1, max(RecordBuffers.size(system), 1))
+    buffers = RecordBuffers.allocate(system, memory)
     context = mp.get_context("fork")
     receiver, sender = context.Pipe(duplex=False)
     process = context.Process(target=_child, args=(system, master, memory, sender), name="cosim-run")
@@ -138,6 +138,7 @@ def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResu
     result, rows = message[1], message[2]
     result.time = buffers.record_time[:rows].copy()
     result.values = buffers.record[:rows, : len(system.recorded)].copy()
+    result.strings = buffers.strings.values()
     return result
 
 
@@ -151,11 +152,12 @@ def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int |
     if component >= 0:
         name = system.components[component].name
         where = (f"{name} ({system.components[component].fmu.path.name}) crashed with {how} in "
-                 f"fmi2SetReal/fmi2DoStep/fmi2GetReal at t = {t:.6g} s")
+                 f"fmi2Set*/fmi2DoStep/fmi2Get* at t = {t:.6g} s")
     else:
         where, t = f"an FMU crashed with {how} during set-up (instantiation or initialization)", \
             system.config.experiment.start
     kept = f"; the series is kept up to t = {buffers.record_time[rows - 1]:.6g} s" if rows else ""
     return RunResult(columns=[s.name for s in system.recorded], time=buffers.record_time[:rows].copy(),
                      values=buffers.record[:rows, : len(system.recorded)].copy(), status="failed",
-                     reason=where + kept, failure_time=t)
+                     reason=where + kept, failure_time=t, types=[s.type for s in system.recorded],
+                     strings=buffers.strings.values())

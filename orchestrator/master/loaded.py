@@ -9,25 +9,53 @@ masters: it runs once per run, not once per step.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.fmu.callbacks import MessageLog
+from orchestrator.master.strings import StringTable
 from orchestrator.system import System
 from orchestrator.system.bindings import bound_source, expand_overrides
 
 
+# The fmi2 C types beyond fmi2Real, each exchanged with its own fmi2Set/fmi2Get; an Enumeration is an fmi2Integer.
+TYPED = ("Integer", "Boolean", "String")
+C_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
+
+
+@dataclass
+class Ports:
+    """One component's values of one non-Real fmi2 type: value references and their buffer slots (an
+    input's slot is its source's)."""
+
+    vrs: list[int] = field(default_factory=list)
+    slots: list[int] = field(default_factory=list)
+
+
+def _ports() -> dict[str, Ports]:
+    return {kind: Ports() for kind in TYPED}
+
+
 @dataclass
 class ComponentLayout:
-    """Where one component's exchanged values live in the signal buffer."""
+    """Where one component's exchanged values live in the signal buffer: the Real inputs and outputs
+    (the outputs in one block from `output_offset`), then the other types' ports."""
 
     input_vrs: list[int] = field(default_factory=list)
     input_sources: list[int] = field(default_factory=list)  # buffer slots
     input_stale: list[int] = field(default_factory=list)  # 1 if the source steps later (GS) or Jacobi
     output_vrs: list[int] = field(default_factory=list)
     output_offset: int = 0
+    typed_inputs: dict[str, Ports] = field(default_factory=_ports)  # TYPED -> ports
+    typed_outputs: dict[str, Ports] = field(default_factory=_ports)
+
+    @property
+    def typed(self) -> bool:
+        """Whether any non-Real value is exchanged."""
+        return any(p.vrs for p in self.typed_inputs.values()) or any(p.vrs for p in self.typed_outputs.values())
 
 
 @dataclass
@@ -39,17 +67,20 @@ class SignalLayout:
     limit_low: list[float]
     limit_high: list[float]
     driven_slots: list[int] = field(default_factory=list)  # the input file's columns, in system.driven order
+    string_slots: list[int] = field(default_factory=list)  # the slots of String outputs, each an entry number
 
 
 def signal_layout(system: System) -> SignalLayout:
-    """Buffer slots for connected, recorded and limited outputs, grouped per component."""
-    wanted: list[list[tuple[str, int]]] = [[] for _ in system.components]
+    """Buffer slots for connected, recorded and limited outputs, grouped per component (its Real
+    outputs first, in one block)."""
+    wanted: list[list[tuple[str, int, str]]] = [[] for _ in system.components]
     seen: set[str] = set()
 
     def want(component: int, name: str, vr: int) -> None:
         if name not in seen:
             seen.add(name)
-            wanted[component].append((name, vr))
+            kind = C_TYPE[system.components[component].variable(name.split(".", 1)[1]).type]
+            wanted[component].append((name, vr, kind))
 
     for link in system.links:
         want(link.source, link.source_name, link.source_vr)
@@ -57,10 +88,20 @@ def signal_layout(system: System) -> SignalLayout:
         want(signal.component, signal.name, signal.vr)
     slots: list[str] = []
     layouts = []
+    string_slots = []
     for outputs in wanted:
         layout = ComponentLayout(output_offset=len(slots))
-        layout.output_vrs = [vr for _, vr in outputs]
-        slots += [name for name, _ in outputs]
+        reals = [(name, vr) for name, vr, kind in outputs if kind == "Real"]
+        layout.output_vrs = [vr for _, vr in reals]
+        slots += [name for name, _ in reals]
+        for name, vr, kind in outputs:
+            if kind != "Real":
+                ports = layout.typed_outputs[kind]
+                ports.vrs.append(vr)
+                ports.slots.append(len(slots))
+                if kind == "String":
+                    string_slots.append(len(slots))
+                slots.append(name)
         layouts.append(layout)
     driven_slots = list(range(len(slots), len(slots) + len(system.driven)))
     slots += [d.name for d in system.driven]
@@ -74,6 +115,10 @@ def signal_layout(system: System) -> SignalLayout:
     jacobi = system.config.experiment.master == "jacobi"
     for link in system.links:
         layout = layouts[link.target]
+        if link.kind != "Real":  # held, never extrapolated
+            layout.typed_inputs[link.kind].vrs.append(link.target_vr)
+            layout.typed_inputs[link.kind].slots.append(slot_of[link.source_name])
+            continue
         layout.input_vrs.append(link.target_vr)
         layout.input_sources.append(slot_of[link.source_name])
         layout.input_stale.append(int(jacobi or position[link.source] >= position[link.target]))
@@ -86,7 +131,36 @@ def signal_layout(system: System) -> SignalLayout:
         limit_low=[float(low) for _, (low, _) in limits],
         limit_high=[float(high) for _, (_, high) in limits],
         driven_slots=driven_slots,
+        string_slots=string_slots,
     )
+
+
+def set_typed_inputs(slave: FMU2Slave, layout: ComponentLayout, source: np.ndarray,
+                     text: Callable[[int], str]) -> None:
+    """fmi2SetInteger / fmi2SetBoolean / fmi2SetString of a component's non-Real inputs from `source`
+    (a buffer); `text(slot)` is the String a String slot holds."""
+    ports = layout.typed_inputs
+    if ports["Integer"].vrs:
+        slave.setInteger(ports["Integer"].vrs, [int(source[slot]) for slot in ports["Integer"].slots])
+    if ports["Boolean"].vrs:
+        slave.setBoolean(ports["Boolean"].vrs, [bool(source[slot] != 0.0) for slot in ports["Boolean"].slots])
+    if ports["String"].vrs:
+        slave.setString(ports["String"].vrs, [text(slot) for slot in ports["String"].slots])
+
+
+def get_typed_outputs(slave: FMU2Slave, layout: ComponentLayout, buffer: np.ndarray,
+                      keep: Callable[[int, str], None]) -> None:
+    """fmi2GetInteger / fmi2GetBoolean / fmi2GetString of a component's non-Real outputs into
+    `buffer` (the exact value; 1.0 or 0.0); `keep(slot, text)` stores each String (fmi2GetString's
+    pointers are valid only until the FMU's next call: fmpy copies them)."""
+    ports = layout.typed_outputs
+    if ports["Integer"].vrs:
+        buffer[ports["Integer"].slots] = slave.getInteger(ports["Integer"].vrs)
+    if ports["Boolean"].vrs:
+        buffer[ports["Boolean"].slots] = [1.0 if b else 0.0 for b in slave.getBoolean(ports["Boolean"].vrs)]
+    if ports["String"].vrs:
+        for slot, value in zip(ports["String"].slots, slave.getString(ports["String"].vrs)):
+            keep(slot, (value or b"").decode("utf-8", errors="replace") if not isinstance(value, str) else value)
 
 
 def drive_inputs(system: System, layout: SignalLayout, buffer: np.ndarray, t: float) -> None:
@@ -125,6 +199,7 @@ class LoadedSystem:
             raise
         self.fresh = True  # instantiated and not yet initialized
         self.initializing = False
+        self.strings: dict[int, str] = {}  # String slot -> its value after initialization
 
     # -- parameters and initialization ------------------------------------------------------
 
@@ -170,6 +245,7 @@ class LoadedSystem:
         variable) -> value), initialize, and return the signal buffer at the start time."""
         self.reset()
         self.fresh = False  # from here on the FMUs hold state: the next run must reset them
+        self.strings = {}
         self.initializing = True
         try:
             return self._initialize(parameters)
@@ -209,10 +285,28 @@ class LoadedSystem:
             self._call(k, "fmi2SetReal", self.slaves[k].setReal, [driven.vr], [float(buffer[slot])])
 
     def _read_outputs(self, buffer: np.ndarray) -> None:
-        for k, (slave, layout) in enumerate(zip(self.slaves, self.layout.components)):
-            if layout.output_vrs:
-                values = self._call(k, "fmi2GetReal", slave.getReal, layout.output_vrs)
-                buffer[layout.output_offset:layout.output_offset + len(values)] = values
+        for k in range(len(self.slaves)):
+            self._get_outputs(k, buffer)
+
+    def _get_outputs(self, k: int, buffer: np.ndarray) -> None:
+        """Component k's exchanged outputs into `buffer`, its Strings into `self.strings` (their slots
+        hold 0 until a run numbers them)."""
+        slave, layout = self.slaves[k], self.layout.components[k]
+        if layout.output_vrs:
+            values = self._call(k, "fmi2GetReal", slave.getReal, layout.output_vrs)
+            buffer[layout.output_offset:layout.output_offset + len(values)] = values
+        if layout.typed:
+            self._call(k, "fmi2GetInteger/fmi2GetBoolean/fmi2GetString", get_typed_outputs, slave, layout, buffer,
+                       self.strings.__setitem__)
+
+    def _set_inputs(self, k: int, buffer: np.ndarray) -> None:
+        layout = self.layout.components[k]
+        if layout.input_vrs:
+            self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs,
+                       [float(buffer[s]) for s in layout.input_sources])
+        if layout.typed:
+            self._call(k, "fmi2SetInteger/fmi2SetBoolean/fmi2SetString", set_typed_inputs, self.slaves[k], layout,
+                       buffer, self.strings.__getitem__)
 
     def _settle(self, buffer: np.ndarray) -> None:
         """Exchange outputs in Gauss–Seidel order until no exchanged value changes by more than the
@@ -222,27 +316,27 @@ class LoadedSystem:
         if experiment.init_iterations == 0:  # asked for no settling: the outputs as the FMUs start
             return
         for iteration in range(experiment.init_iterations):
-            before = buffer.copy()
+            before, strings_before = buffer.copy(), dict(self.strings)
             for k in self.system.order:
-                layout = self.layout.components[k]
-                if layout.input_vrs:
-                    self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs,
-                               [float(buffer[s]) for s in layout.input_sources])
-                if layout.output_vrs:
-                    values = self._call(k, "fmi2GetReal", self.slaves[k].getReal, layout.output_vrs)
-                    buffer[layout.output_offset:layout.output_offset + len(values)] = values
+                self._set_inputs(k, buffer)
+                self._get_outputs(k, buffer)
             if not np.all(np.isfinite(buffer)):
                 bad = self.layout.slots[int(np.argmax(~np.isfinite(buffer)))]
                 raise SimulationError(f"initialization: {bad} is not finite")
             change = np.abs(buffer - before)
             scale = np.maximum(np.abs(buffer), 1.0)
-            if np.all(change <= experiment.init_tolerance * scale):
+            if np.all(change <= experiment.init_tolerance * scale) and self.strings == strings_before:
                 return
         worst = int(np.argmax(change / scale))
         raise SimulationError(
             f"initialization did not settle in {experiment.init_iterations} exchanges: "
             f"{self.layout.slots[worst]} still changed by {change[worst]:.3g} "
             f"(raise experiment.init_iterations or check the static equilibrium)")
+
+    def number_strings(self, buffer: np.ndarray, strings: StringTable) -> None:
+        """Enter the initialized String outputs in a run's table, their slots in `buffer` numbering them."""
+        for slot in self.layout.string_slots:
+            buffer[slot] = strings.append(self.strings.get(slot, ""))  # none read: cross-check mode
 
     def last_error(self, k: int) -> str:
         return self.logs[k].last_error()

@@ -2,7 +2,9 @@
  *
  * The algorithm exchanges signals (Gauss-Seidel: each component reads the outputs its predecessors
  * in the order have just produced; Jacobi: all read the buffer as it was at the start of the step)
- * and calls the FMUs' own fmi2SetReal / fmi2DoStep / fmi2GetReal through their function pointers.
+ * and calls the FMUs' own fmi2Set* / fmi2DoStep / fmi2Get* through their function pointers. Every
+ * signal has a slot in one double buffer: a Real as it is, an Integer, Enumeration or Boolean as its
+ * exact value (1.0 / 0.0), a String as its entry number in the run's string table (strings.py).
  * Recording, limits, the NaN probe, progress, call timing and the crash location are observers: each
  * is a table of hooks that the execution and the algorithm call at fixed points of a run. The Python
  * reference master (reference.py, observers.py) is the same algorithm with the same observers, so
@@ -14,6 +16,7 @@
  * Written by hand because no library runs a fixed-step FMI master loop in native code; it is small.
  */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include <time.h>
 
@@ -21,7 +24,7 @@
 
 #define EXPORT __attribute__((visibility("default")))
 
-#define LAYOUT_VERSION 3
+#define LAYOUT_VERSION 4
 
 /* Why a run ended early; the Python IntEnum `Failure` (result.py) is checked against these names. */
 typedef enum {
@@ -31,11 +34,12 @@ typedef enum {
     FAILURE_LIMIT_LEFT, /* a signal left its configured limits */
     FAILURE_CANCELLED,  /* the progress callback asked to stop */
     FAILURE_TERMINATED, /* an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true */
+    FAILURE_STRINGS_FULL, /* a String output's new value found no room in the string table */
     FAILURE_KINDS
 } Failure;
 
 static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "NOT_FINITE", "LIMIT_LEFT",
-                                                         "CANCELLED", "TERMINATED"};
+                                                         "CANCELLED", "TERMINATED", "STRINGS_FULL"};
 
 /* ---- what the stepping algorithm works on -------------------------------------------------------- */
 
@@ -53,6 +57,24 @@ typedef struct {
     long next_row;            /* working state: the first row at or after the last t */
 } InputTable;
 
+/* The run's String values (StringTable in strings.py): entry k is text + offset[k], NUL-terminated.
+ * `used` = [entries, bytes] lives, with the rest, in memory that outlives a crash of this process. */
+typedef struct {
+    int64_t capacity;         /* entries */
+    int64_t text_capacity;    /* bytes */
+    int64_t *used;
+    int64_t *offset;
+    char *text;
+} StringTable;
+
+/* One component's values of one non-Real fmi2 type. */
+typedef struct {
+    int n;
+    const fmi2ValueReference *vr;
+    const int *slot;          /* buffer slot of each value (an input's: its source's) */
+    void *values;             /* scratch: n fmi2Integer, fmi2Boolean or fmi2String */
+} TypedPorts;
+
 typedef struct {
     void *component;
     fmi2SetRealTYPE *set_real;
@@ -66,7 +88,16 @@ typedef struct {
     double *input_values;     /* scratch, n_inputs */
     int n_outputs;
     const fmi2ValueReference *output_vr;
-    int output_offset;        /* outputs land in buffer[output_offset .. + n_outputs) */
+    int output_offset;        /* Real outputs land in buffer[output_offset .. + n_outputs) */
+    int typed;                /* 1: some port below is used (the Real-only path tests this once) */
+    fmi2SetIntegerTYPE *set_integer;
+    fmi2GetIntegerTYPE *get_integer;
+    fmi2SetBooleanTYPE *set_boolean;
+    fmi2GetBooleanTYPE *get_boolean;
+    fmi2SetStringTYPE *set_string;
+    fmi2GetStringTYPE *get_string;
+    TypedPorts integer_inputs, boolean_inputs, string_inputs;
+    TypedPorts integer_outputs, boolean_outputs, string_outputs;
 } LoopComponent;
 
 typedef struct {
@@ -84,6 +115,7 @@ typedef struct {
     double *at_step_start;    /* buffer at the start of the current step */
     double *at_previous_step; /* buffer at the start of the previous step */
     InputTable *inputs;       /* set by cosim_loop_run */
+    StringTable *strings;     /* set by cosim_loop_run */
 } Stepping;
 
 /* How a run ended; the observers that end a run write `failure` and `failed_signal`. */
@@ -169,11 +201,81 @@ static void gather_inputs(const Stepping *s, LoopComponent *c, const double *sou
     }
 }
 
-static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int index, double t) {
+/* The non-Real inputs from `source`: held (never extrapolated), a String as its table entry's text. */
+static void gather_typed_inputs(const Stepping *s, LoopComponent *c, const double *source) {
+    fmi2Integer *integers = c->integer_inputs.values;
+    fmi2Boolean *booleans = c->boolean_inputs.values;
+    fmi2String *strings = c->string_inputs.values;
+    for (int k = 0; k < c->integer_inputs.n; k++) integers[k] = (fmi2Integer)source[c->integer_inputs.slot[k]];
+    for (int k = 0; k < c->boolean_inputs.n; k++) booleans[k] = source[c->boolean_inputs.slot[k]] != 0.0;
+    for (int k = 0; k < c->string_inputs.n; k++) {
+        strings[k] = s->strings->text + s->strings->offset[(int64_t)source[c->string_inputs.slot[k]]];
+    }
+}
+
+/* The entry for a slot that held entry `current` and now reads `value`: `current` when the text is
+ * the same, else a copy appended (fmi2GetString's pointer is valid only until the FMU's next call);
+ * -1 when the table is full. */
+static int64_t intern(StringTable *t, int64_t current, const char *value) {
+    if (!value) value = "";
+    if (current >= 0 && current < t->used[0] && strcmp(t->text + t->offset[current], value) == 0) return current;
+    size_t bytes = strlen(value) + 1;
+    if (t->used[0] >= t->capacity || t->used[1] + (int64_t)bytes > t->text_capacity) return -1;
+    memcpy(t->text + t->used[1], value, bytes);
+    t->offset[t->used[0]] = t->used[1];
+    t->used[1] += (int64_t)bytes;
+    return t->used[0]++;
+}
+
+/* A call's status beyond fmi2Status: a String output's value found no room (FAILURE_STRINGS_FULL). */
+#define STATUS_STRINGS_FULL 100
+
+static int set_typed_inputs(const LoopComponent *c) {
+    int status = fmi2OK;
+    if (c->integer_inputs.n > 0) {
+        status = c->set_integer(c->component, c->integer_inputs.vr, (size_t)c->integer_inputs.n, c->integer_inputs.values);
+    }
+    if (status < fmi2Discard && c->boolean_inputs.n > 0) {
+        status = c->set_boolean(c->component, c->boolean_inputs.vr, (size_t)c->boolean_inputs.n, c->boolean_inputs.values);
+    }
+    if (status < fmi2Discard && c->string_inputs.n > 0) {
+        status = c->set_string(c->component, c->string_inputs.vr, (size_t)c->string_inputs.n, c->string_inputs.values);
+    }
+    return status;
+}
+
+/* The non-Real outputs into the buffer; a String's slot: its table entry (`failed_slot` when full). */
+static int get_typed_outputs(const Stepping *s, const LoopComponent *c, int *failed_slot) {
+    int status = fmi2OK;
+    const TypedPorts *p = &c->integer_outputs;
+    if (p->n > 0 && (status = c->get_integer(c->component, p->vr, (size_t)p->n, p->values)) < fmi2Discard) {
+        for (int k = 0; k < p->n; k++) s->buffer[p->slot[k]] = (double)((fmi2Integer *)p->values)[k];
+    }
+    p = &c->boolean_outputs;
+    if (status < fmi2Discard && p->n > 0 && (status = c->get_boolean(c->component, p->vr, (size_t)p->n, p->values)) < fmi2Discard) {
+        for (int k = 0; k < p->n; k++) s->buffer[p->slot[k]] = ((fmi2Boolean *)p->values)[k] ? 1.0 : 0.0;
+    }
+    p = &c->string_outputs;
+    if (status < fmi2Discard && p->n > 0 && (status = c->get_string(c->component, p->vr, (size_t)p->n, p->values)) < fmi2Discard) {
+        for (int k = 0; k < p->n; k++) {
+            double *slot = &s->buffer[p->slot[k]];
+            int64_t entry = intern(s->strings, (int64_t)*slot, ((fmi2String *)p->values)[k]);
+            if (entry < 0) {
+                *failed_slot = p->slot[k];
+                return STATUS_STRINGS_FULL;
+            }
+            *slot = (double)entry;
+        }
+    }
+    return status;
+}
+
+static int call_component(const Stepping *s, const Hooks *hooks, int index, double t, int *failed_slot) {
     LoopComponent *c = &s->components[index];
-    fmi2Status status = fmi2OK;
+    int status = fmi2OK;
     NOTIFY(hooks, call_begins, index, t);
     if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
+    if (c->typed && status < fmi2Discard) status = set_typed_inputs(c);
     if (status < fmi2Discard) {
         NOTIFY(hooks, do_step_begins, index);
         status = c->do_step(c->component, t, s->step, fmi2True);
@@ -182,6 +284,7 @@ static fmi2Status call_component(const Stepping *s, const Hooks *hooks, int inde
     if (status < fmi2Discard && c->n_outputs > 0) {
         status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, s->buffer + c->output_offset);
     }
+    if (c->typed && status < fmi2Discard) status = get_typed_outputs(s, c, failed_slot);
     NOTIFY(hooks, call_ends, index);
     return status;
 }
@@ -233,10 +336,18 @@ static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, doub
     const double *source = s->jacobi ? s->at_step_start : s->buffer;
     for (int k = 0; k < s->n_components; k++) {
         int index = s->order[k];
-        gather_inputs(s, &s->components[index], source, step > 0);
-        fmi2Status status = call_component(s, hooks, index, t);
+        LoopComponent *c = &s->components[index];
+        gather_inputs(s, c, source, step > 0);
+        if (c->typed) gather_typed_inputs(s, c, source);
+        int failed_slot = -1;
+        int status = call_component(s, hooks, index, t, &failed_slot);
+        if (status == STATUS_STRINGS_FULL) {
+            outcome->failure = FAILURE_STRINGS_FULL;
+            outcome->failed_signal = failed_slot;
+            return 0;
+        }
         if (status >= fmi2Discard) {
-            int ended = status == fmi2Discard && ended_simulation(&s->components[index]);
+            int ended = status == fmi2Discard && ended_simulation(c);
             outcome->failure = ended ? FAILURE_TERMINATED : FAILURE_FMU_ERROR;
             outcome->failed_component = index;
             outcome->fmi_status = (int)status;
@@ -463,6 +574,7 @@ static void recorder_step_complete(void *state, const Stepping *s, Outcome *outc
 typedef struct {
     Stepping stepping;
     InputTable inputs;
+    StringTable strings;
     CrashLocation crash_location;
     CallTimer call_timer;
     LimitChecker limit_checker;
@@ -487,6 +599,7 @@ EXPORT int cosim_loop_run(LoopRun *run) {
     };
     _Static_assert(sizeof observers / sizeof observers[0] <= MAX_OBSERVERS, "raise MAX_OBSERVERS");
     run->stepping.inputs = &run->inputs;
+    run->stepping.strings = &run->strings;
     execute(&run->stepping, observers, (int)(sizeof observers / sizeof observers[0]), &run->outcome);
     return run->outcome.failure;
 }
@@ -500,6 +613,7 @@ static const struct {
     {"LimitChecker", sizeof(LimitChecker)},   {"Progress", sizeof(Progress)},
     {"Recorder", sizeof(Recorder)},           {"Outcome", sizeof(Outcome)},
     {"LoopRun", sizeof(LoopRun)},             {"InputTable", sizeof(InputTable)},
+    {"StringTable", sizeof(StringTable)},     {"TypedPorts", sizeof(TypedPorts)},
 };
 
 /* The handshake with the ctypes mirrors: the layout version, and each struct's size (0: unknown name). */

@@ -13,10 +13,11 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Terminated
 
-from orchestrator.master.loaded import LoadedSystem, drive_inputs, steps_of
+from orchestrator.master.loaded import LoadedSystem, drive_inputs, get_typed_outputs, set_typed_inputs, steps_of
 from orchestrator.master.observers import (CallTimer, CrashLocation, Hooks, LimitChecker, NanProbe, Observer,
                                            Progress, Recorder)
 from orchestrator.master.result import FMI2_ERROR, Failure, Outcome, RecordBuffers, RunResult, ending
+from orchestrator.master.strings import StringTable, StringTableFull
 
 # The reference times every step: sampling saves nothing where each call costs microseconds.
 TIMED_EVERY = 1
@@ -26,9 +27,10 @@ class SteppingAlgorithm:
     """Gauss-Seidel or Jacobi exchange and the fmi2DoStep calls of one communication step
     (`algorithm_step` in native_loop.c)."""
 
-    def __init__(self, loaded: LoadedSystem, buffer: np.ndarray, hooks: Hooks) -> None:
+    def __init__(self, loaded: LoadedSystem, buffer: np.ndarray, hooks: Hooks, strings: StringTable) -> None:
         experiment = loaded.system.config.experiment
-        self.loaded, self.buffer, self.hooks = loaded, buffer, hooks
+        self.loaded, self.buffer, self.hooks, self.strings = loaded, buffer, hooks, strings
+        self.strings_full_slot = -1  # the String slot whose new value found no room
         self.order = loaded.system.order
         self.h = experiment.step
         self.jacobi = experiment.master == "jacobi"
@@ -45,13 +47,22 @@ class SteppingAlgorithm:
             values.append(v)
         return values
 
-    def _call(self, k: int, values: list[float], t: float) -> None:
+    def _keep_string(self, slot: int, value: str) -> None:
+        try:
+            self.buffer[slot] = self.strings.intern(int(self.buffer[slot]), value)
+        except StringTableFull:
+            self.strings_full_slot = slot
+            raise
+
+    def _call(self, k: int, values: list[float], source: np.ndarray, t: float) -> None:
         component, slave, hooks = self.loaded.layout.components[k], self.loaded.slaves[k], self.hooks
         for hook in hooks.call_begins:
             hook(k, t)
         try:
             if values:
                 slave.setReal(component.input_vrs, values)
+            if component.typed:
+                set_typed_inputs(slave, component, source, lambda slot: self.strings[int(source[slot])])
             for hook in hooks.do_step_begins:
                 hook(k)
             try:
@@ -62,6 +73,8 @@ class SteppingAlgorithm:
             if component.output_vrs:
                 out = slave.getReal(component.output_vrs)
                 self.buffer[component.output_offset:component.output_offset + len(out)] = out
+            if component.typed:
+                get_typed_outputs(slave, component, self.buffer, self._keep_string)
         finally:
             for hook in hooks.call_ends:
                 hook(k)
@@ -77,7 +90,10 @@ class SteppingAlgorithm:
         for k in self.order:
             values = self._inputs(k, source, step > 0)
             try:
-                self._call(k, values, t)
+                self._call(k, values, source, t)
+            except StringTableFull:
+                outcome.failure, outcome.failed_signal = Failure.STRINGS_FULL, self.strings_full_slot
+                return False
             except Exception as e:  # fmpy raises on fmi2Discard and worse
                 ended = isinstance(e, FMICallException) and e.status == fmi2Discard and self._ended_simulation(k)
                 outcome.failure = Failure.TERMINATED if ended else Failure.FMU_ERROR
@@ -116,7 +132,8 @@ def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[
         timer,
     ]
     hooks = Hooks(observers)
-    algorithm = SteppingAlgorithm(loaded, buffer, hooks)
+    loaded.number_strings(buffer, into.strings)
+    algorithm = SteppingAlgorithm(loaded, buffer, hooks, into.strings)
     outcome = Outcome()
     t = start
     loop_start = clock.perf_counter()
@@ -146,7 +163,8 @@ def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[
                        values=into.record[:rows, : len(layout.record_slots)].copy(), steps=outcome.steps_done,
                        loop_seconds=loop_seconds, timed_loop_seconds=timer.timed_loop_seconds,
                        step_seconds=dict(zip(names, timer.step_seconds)),
-                       call_seconds=dict(zip(names, timer.call_seconds)))
+                       call_seconds=dict(zip(names, timer.call_seconds)), types=[s.type for s in system.recorded],
+                       strings=into.strings.values())
     result.status, result.reason = ending(outcome, loaded, buffer)
     if outcome.failure:
         result.failure_time = outcome.failure_time

@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from orchestrator.master.strings import BYTES_PER_ENTRY, StringTable
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -31,6 +33,8 @@ class RunResult:
     step_seconds: dict[str, float] = field(default_factory=dict)  # per component, inside fmi2DoStep
     call_seconds: dict[str, float] = field(default_factory=dict)  # per component, set + step + get
     loop_started: float | None = None  # time.time() when the first step began (the FMUs set up)
+    types: list[str] = field(default_factory=list)  # FMI type of each column (empty: all Real)
+    strings: list[str] = field(default_factory=list)  # the String entries that String columns number
 
     @property
     def ok(self) -> bool:
@@ -42,13 +46,18 @@ class RunResult:
         return self.status in ("ok", "terminated")
 
     def frame(self) -> pd.DataFrame:
-        """A DataFrame with a `time` column and one column per recorded signal."""
+        """A DataFrame with a `time` column and one column per recorded signal, each of its type:
+        float64 (Real), int32 (Integer, Enumeration), bool (Boolean) or str (String)."""
         import pandas as pd
 
-        return pd.DataFrame(np.column_stack([self.time, self.values]), columns=["time", *self.columns])
+        if all(kind == "Real" for kind in self.types):
+            return pd.DataFrame(np.column_stack([self.time, self.values]), columns=["time", *self.columns])
+        return pd.DataFrame({"time": self.time, **{name: self.signal(name) for name in self.columns}})
 
     def signal(self, name: str) -> np.ndarray:
-        return self.values[:, self.columns.index(name)]
+        """The series of one column, of its type (see `frame`)."""
+        k = self.columns.index(name)
+        return typed_series(self.values[:, k], self.types[k] if self.types else "Real", self.strings)
 
     @property
     def steps_per_second(self) -> float:
@@ -66,6 +75,18 @@ class RunResult:
         return 1.0 - inside / self.timed_seconds if self.timed_seconds > 0 else float("nan")
 
 
+def typed_series(values: np.ndarray, kind: str, strings: list[str]) -> np.ndarray:
+    """A recorded float64 column as its FMI type: Integer and Enumeration as int32, Boolean as bool,
+    String as the text of the entries it numbers (`RecordBuffers`)."""
+    if kind in ("Integer", "Enumeration"):
+        return values.astype(np.int32)
+    if kind == "Boolean":
+        return values != 0.0
+    if kind == "String":
+        return np.array(strings, dtype=object)[values.astype(np.int64)] if len(values) else np.array([], dtype=object)
+    return values
+
+
 class Failure(IntEnum):
     """Why a run ended early: the enum `Failure` of native_loop.c, whose names and values are
     checked against these when the compiled master loads."""
@@ -76,6 +97,7 @@ class Failure(IntEnum):
     LIMIT_LEFT = 3  # a signal left its configured limits
     CANCELLED = 4  # the progress callback asked to stop
     TERMINATED = 5  # an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true
+    STRINGS_FULL = 6  # a String output's new value found no room in the run's string table
 
 
 FMI2_DISCARD, FMI2_ERROR = 2, 3  # fmi2Status values
@@ -107,6 +129,9 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
         return f"{signal} left its limits {detail} at t = {time:.6g} s"
     if kind == Failure.CANCELLED:
         return f"cancelled at t = {time:.6g} s"
+    if kind == Failure.STRINGS_FULL:
+        return (f"{signal}: no room for another String value at t = {time:.6g} s (the run keeps about "
+                f"{BYTES_PER_ENTRY} bytes per String output and step; record fewer String signals or shorten the run)")
     if kind == Failure.TERMINATED:
         return f"{component} ended the simulation at t = {time:.6g} s (fmi2Terminated)"
     return ""
@@ -114,12 +139,15 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
 
 @dataclass
 class RecordBuffers:
-    """Where the compiled loop records: `record` (rows x signals), `record_time` (rows, NaN until
-    written) and `where` ([component index, time] of the FMU call under way; -1 before the loop)."""
+    """Where a master records: `record` (rows x signals, float64: a Real as it is, an Integer,
+    Enumeration or Boolean as its exact value, a String as its entry in `strings`), `record_time`
+    (rows, NaN until written), `where` ([component index, time] of the FMU call under way; -1 before
+    the loop) and `strings` (the run's String values)."""
 
     record: np.ndarray
     record_time: np.ndarray
     where: np.ndarray
+    strings: StringTable
 
     @staticmethod
     def shape(system) -> tuple[int, int]:  # noqa: ANN001 (System)
@@ -128,21 +156,40 @@ class RecordBuffers:
         n_steps, _ = steps_of(system.config.experiment)
         return n_steps // system.config.record.decimation + 2, max(len(system.recorded), 1)
 
+    @staticmethod
+    def _string_capacity(system) -> tuple[int, int]:  # noqa: ANN001
+        from orchestrator.master.loaded import signal_layout, steps_of
+
+        n_steps, _ = steps_of(system.config.experiment)
+        return StringTable.capacity(len(signal_layout(system).string_slots), n_steps)
+
     @classmethod
-    def allocate(cls, system, memory: np.ndarray | None = None) -> "RecordBuffers":  # noqa: ANN001
-        """Buffers for `system`'s run, in `memory` (float64, at least `size(system)` long) if given."""
+    def _parts(cls, system) -> list[tuple[str, type, int]]:  # noqa: ANN001
         rows, columns = cls.shape(system)
-        flat = np.empty(cls.size(system)) if memory is None else memory
-        buffers = cls(flat[: rows * columns].reshape(rows, columns), flat[rows * columns: rows * columns + rows],
-                      flat[rows * columns + rows: rows * columns + rows + 2])
-        buffers.record_time[:] = np.nan
-        buffers.where[:] = (-1.0, np.nan)
-        return buffers
+        entries, text = cls._string_capacity(system)
+        return [("record", np.float64, rows * columns), ("record_time", np.float64, rows), ("where", np.float64, 2),
+                ("used", np.int64, 2), ("offset", np.int64, entries), ("text", np.uint8, -(-text // 8) * 8)]
 
     @classmethod
     def size(cls, system) -> int:  # noqa: ANN001
+        """Bytes of memory the buffers of `system`'s run take."""
+        return sum(np.dtype(dtype).itemsize * n for _, dtype, n in cls._parts(system))
+
+    @classmethod
+    def allocate(cls, system, memory=None) -> "RecordBuffers":  # noqa: ANN001
+        """Buffers for `system`'s run, in `memory` (a writable buffer of at least `size(system)` bytes,
+        e.g. shared with another process) if given."""
+        memory = np.zeros(cls.size(system), dtype=np.uint8) if memory is None else memory
+        views, start = {}, 0
+        for name, dtype, n in cls._parts(system):
+            views[name] = np.frombuffer(memory, dtype=dtype, count=n, offset=start)
+            start += np.dtype(dtype).itemsize * n
         rows, columns = cls.shape(system)
-        return rows * columns + rows + 2
+        buffers = cls(views["record"].reshape(rows, columns), views["record_time"], views["where"],
+                      StringTable(views["used"], views["offset"], views["text"]))
+        buffers.record_time[:] = np.nan
+        buffers.where[:] = (-1.0, np.nan)
+        return buffers
 
 
 def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[str, str]:
@@ -156,7 +203,7 @@ def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[
         component = loaded.system.components[outcome.failed_component].name
     if outcome.failure == Failure.FMU_ERROR:
         detail = loaded.last_error(outcome.failed_component)
-    elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT):
+    elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT, Failure.STRINGS_FULL):
         signal = layout.slots[outcome.failed_signal]
     if outcome.failure == Failure.LIMIT_LEFT:
         k = layout.limit_slots.index(outcome.failed_signal)

@@ -42,6 +42,7 @@ class Link:
     target_name: str
     target_vr: int
     origin: str = field(default="", compare=False)  # the file and key that wrote the connection, for messages
+    kind: str = field(default="Real", compare=False)  # the fmi2 type passed: Real, Integer, Boolean or String
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,20 @@ class RecordedSignal:
     component: int
     name: str  # component.variable
     vr: int
+    type: str = "Real"  # the FMI type: Real, Integer, Enumeration, Boolean or String
+
+
+TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+# FMI 2.0 passes Integer and Enumeration values as the same fmi2Integer; nothing else converts.
+_SAME_C_TYPE = {"Enumeration": "Integer"}
+CONNECTABLE = ("a connection joins an output and an input of the same type (Real, Integer, Boolean, String, "
+               "Enumeration), or an Integer and an Enumeration (both fmi2Integer)")
+
+
+def connectable(source_type: str, target_type: str) -> bool:
+    """Whether an output of FMI type `source_type` can feed an input of `target_type`."""
+    return source_type in TYPES and _SAME_C_TYPE.get(source_type, source_type) == _SAME_C_TYPE.get(target_type,
+                                                                                                  target_type)
 
 
 @dataclass
@@ -202,17 +217,16 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
         for source, target in expand_connection(connection, index, system, where):
             s, source_var = _endpoint(index, system, source, f"{where} (from: {source})", "from")
             t, target_var = _endpoint(index, system, target, f"{where} (to: {target})", "to")
-            if source_var.type != target_var.type:
-                raise InputError(f"{where}: type mismatch {source} ({source_var.type}) -> {target} ({target_var.type})")
-            if source_var.type != "Real":
-                raise InputError(f"{where}: {source} -> {target}: only Real connections are supported "
-                                 f"(found {source_var.type})")
+            if not connectable(source_var.type, target_var.type):
+                raise InputError(f"{where}: {source} ({source_var.type}) -> {target} ({target_var.type}): a "
+                                 f"{source_var.type} output cannot feed a {target_var.type} input; {CONNECTABLE}")
             if source_var.unit and target_var.unit and source_var.unit != target_var.unit:  # none declared: any
                 raise InputError(f"{where}: unit mismatch {source} [{source_var.unit}] -> {target} [{target_var.unit}]")
             if target in fed:
                 raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
             fed[target] = source
-            links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference, where))
+            links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference, where,
+                              _SAME_C_TYPE.get(target_var.type, target_var.type)))
     return links
 
 
@@ -305,51 +319,53 @@ def feedthrough_order(system: list[Component], links: list[Link], master: str = 
 
 
 def _recorded(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> list[RecordedSignal]:
-    """The recorded Real outputs: the record patterns' matches, then the signals that limits and
-    metrics need (recorded whatever the patterns say)."""
+    """The recorded outputs, of every type: the record patterns' matches, then the Real signals that
+    limits and metrics need (recorded whatever the patterns say)."""
     candidates = [
-        (k, f"{c.name}.{v.name}", v.valueReference)
+        RecordedSignal(k, f"{c.name}.{v.name}", v.valueReference, v.type)
         for k, c in enumerate(system)
         for v in c.fmu.description.modelVariables
-        if v.causality == "output" and v.type == "Real"
+        if v.causality == "output" and v.type in TYPES
     ]
-    readable = {  # any Real variable may be read by its exact name (a local, an array element a[1], ...)
-        f"{c.name}.{v.name}": (k, f"{c.name}.{v.name}", v.valueReference)
+    readable = {  # any variable may be read by its exact name (a local, an array element a[1], ...)
+        f"{c.name}.{v.name}": RecordedSignal(k, f"{c.name}.{v.name}", v.valueReference, v.type)
         for k, c in enumerate(system)
         for v in c.fmu.description.modelVariables
-        if v.type == "Real"
+        if v.type in TYPES
     }
     chosen: dict[str, RecordedSignal] = {}
     for k, pattern in enumerate(config.record.signals):
         if pattern in readable:  # before the glob: '[1]' in a name is not a character class
             matches = [readable[pattern]]
         else:
-            matches = [c for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
+            matches = [c for c in candidates if fnmatch.fnmatchcase(c.name, pattern)]
         if not matches:
-            names = [c[1] for c in candidates]
-            raise InputError(f"{_origin(loaded, 'record', 'signals', str(k))}: '{pattern}' matches no Real output"
-                             f"{did_you_mean(pattern, names)}")
-        for component, name, vr in matches:
-            chosen.setdefault(name, RecordedSignal(component, name, vr))
-    by_name = {c[1]: c for c in candidates}
-    needed = [(signal, ("experiment", "limits", signal)) for signal in config.experiment.limits]
+            raise InputError(f"{_origin(loaded, 'record', 'signals', str(k))}: '{pattern}' matches no output"
+                             f"{did_you_mean(pattern, [c.name for c in candidates])}")
+        for signal in matches:
+            chosen.setdefault(signal.name, signal)
+    reals = {c.name for c in candidates if c.type == "Real"}
+    needed = [(signal, ("experiment", "limits", signal), "limits apply to Real signals")
+              for signal in config.experiment.limits]
     patterns = []
     if config.metrics.enabled:
-        needed += [(getattr(config.metrics.seat, axis), ("metrics", "seat", axis)) for axis in "xyz"
-                   if getattr(config.metrics.seat, axis) is not None]
+        needed += [(getattr(config.metrics.seat, axis), ("metrics", "seat", axis), "metrics read Real signals")
+                   for axis in "xyz" if getattr(config.metrics.seat, axis) is not None]
         patterns = [("tire_forces", config.metrics.tire_forces), ("tire_static", config.metrics.tire_static)]
     for key, pattern in patterns:
         if pattern is not None:
-            matches = [c[1] for c in candidates if fnmatch.fnmatchcase(c[1], pattern)]
+            matches = [c.name for c in candidates if c.type == "Real" and fnmatch.fnmatchcase(c.name, pattern)]
             if not matches:
                 raise InputError(f"{_origin(loaded, 'metrics', key)}: '{pattern}' matches no Real output"
-                                 f"{did_you_mean(pattern, by_name)}")
-            needed += [(name, ("metrics", key)) for name in matches]
-    for signal, keys in needed:
+                                 f"{did_you_mean(pattern, reals)}")
+            needed += [(name, ("metrics", key), "metrics read Real signals") for name in matches]
+    for signal, keys, rule in needed:
         if signal not in readable:
             raise InputError(f"{_origin(loaded, *keys)}: '{signal}' is not a Real variable"
-                             f"{did_you_mean(signal, by_name)}")
-        chosen.setdefault(signal, RecordedSignal(*readable[signal]))
+                             f"{did_you_mean(signal, reals)}")
+        if readable[signal].type != "Real":
+            raise InputError(f"{_origin(loaded, *keys)}: '{signal}' is a {readable[signal].type} variable; {rule}")
+        chosen.setdefault(signal, readable[signal])
     return list(chosen.values())
 
 
