@@ -21,7 +21,8 @@ LOG_CATEGORIES = ("logEvents", "logStatusError")
 def model_guid(table: ModelTable) -> str:
     """A GUID derived from the table, so the same table always gives the same GUID."""
     payload = json.dumps(
-        [table.name, table.version, table.model_exchange, [vars(v) for v in table.variables]],
+        [table.name, table.version, table.model_exchange,
+         [{k: x for k, x in vars(v).items() if k != "items" or x is not None} for v in table.variables]],
         sort_keys=True,
         default=str,
     )
@@ -59,7 +60,27 @@ def _type_element(v: TableVariable, index_of_name: dict[str, int]) -> str:
         attrs.append(f'min="{_number(v.min) if v.type == "Real" else int(v.min)}"')
     if v.max is not None and v.type in ("Real", "Integer"):
         attrs.append(f'max="{_number(v.max) if v.type == "Real" else int(v.max)}"')
+    if v.items:
+        attrs.insert(0, f"declaredType={quoteattr(_enumeration_name(v))}")
+        return f"<Enumeration {' '.join(attrs)}/>"
     return f"<{v.type} {' '.join(attrs)}/>" if attrs else f"<{v.type}/>"
+
+
+def _enumeration_name(v: TableVariable) -> str:
+    return f"{v.name}Type"
+
+
+def _type_definitions(table: ModelTable) -> list[str]:
+    """The SimpleType of each Enumeration variable: its items, valued 1, 2, ..."""
+    enumerations = [v for v in table.variables if v.items]
+    if not enumerations:
+        return []
+    lines = ["  <TypeDefinitions>"]
+    for v in enumerations:
+        lines += [f"    <SimpleType name={quoteattr(_enumeration_name(v))}>", "      <Enumeration>"]
+        lines += [f"        <Item name={quoteattr(item)} value=\"{k}\"/>" for k, item in enumerate(v.items, start=1)]
+        lines += ["      </Enumeration>", "    </SimpleType>"]
+    return [*lines, "  </TypeDefinitions>"]
 
 
 def model_description_xml(table: ModelTable, source_files: list[str]) -> str:
@@ -94,6 +115,7 @@ def model_description_xml(table: ModelTable, source_files: list[str]) -> str:
         "  <UnitDefinitions>",
         *[f"    <Unit name={quoteattr(u)}/>" for u in units],
         "  </UnitDefinitions>",
+        *_type_definitions(table),
         "  <LogCategories>",
         *[f'    <Category name="{c}"/>' for c in LOG_CATEGORIES],
         "  </LogCategories>",

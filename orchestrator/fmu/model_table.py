@@ -20,6 +20,8 @@ from orchestrator.config.vehicle import is_reference, load_topology, resolve_ref
 from orchestrator.errors import InputError, did_you_mean
 
 TYPES = ("Real", "Integer", "Boolean", "String")
+# An Enumeration is an Integer in C (I_name, fmi2Integer) declared with its items in the model description.
+ROW_TYPES = (*TYPES, "Enumeration")
 _ALLOWED_NOTE = re.compile(r" ?\(one of: ([^()]+)\)$")
 
 
@@ -63,6 +65,7 @@ class TableRow(BaseModel):
     depends: list[str] = []
     state: bool = False
     allowed: list[str] | None = None
+    items: list[str] | None = None
     on_demand: bool = False
 
     @field_validator("unit", mode="before")
@@ -111,6 +114,7 @@ class TableVariable:
     state: bool = False
     derivative_of: str | None = None
     on_demand: bool = False  # a Real output the model computes only when an importer reads it
+    items: list[str] | None = None  # an Integer declared as an FMI Enumeration of these items (values 1, 2, ...)
     wheel: int | None = None  # position in the vehicle's wheel order, for a per-wheel row
 
     @property
@@ -163,8 +167,10 @@ def _resolve_start(path: Path, spec: TableRow) -> Any:
     try:
         if spec.type == "Real":
             return float(start)
-        if spec.type == "Integer":
+        if spec.type in ("Integer", "Enumeration"):
             if isinstance(start, bool) or float(start) != int(start):
+                raise ValueError
+            if spec.type == "Enumeration" and not 1 <= int(start) <= len(spec.items or []):
                 raise ValueError
             return int(start)
         if spec.type == "Boolean":
@@ -178,7 +184,9 @@ def _resolve_start(path: Path, spec: TableRow) -> Any:
 
 def _check_spec(path: Path, spec: TableRow) -> None:
     where = f"variable '{spec.name}'"
-    _check_choice(path, where, "type", spec.type, TYPES)
+    _check_choice(path, where, "type", spec.type, ROW_TYPES)
+    if (spec.type == "Enumeration") != bool(spec.items):
+        raise _fail(path, where, "an Enumeration needs items: [its item names], and only an Enumeration has items")
     _check_choice(path, where, "causality", spec.causality, CAUSALITIES)
     if spec.variability is not None:
         _check_choice(path, where, "variability", spec.variability, VARIABILITIES)
@@ -188,6 +196,8 @@ def _check_spec(path: Path, spec: TableRow) -> None:
         raise _fail(path, where, f"only Real variables carry a unit (this one is {spec.type})")
     if spec.state and (spec.type != "Real" or spec.causality != "local"):
         raise _fail(path, where, "a state must be a Real local")
+    if spec.variability == "continuous" and spec.type != "Real":
+        raise _fail(path, where, f"only a Real can be continuous (FMI 2.0); a {spec.type} is discrete or steadier")
     if spec.allowed is not None and spec.type != "String":
         raise _fail(path, where, "allowed: is for String variables")
     if spec.min is not None and spec.max is not None and spec.min > spec.max:
@@ -201,6 +211,8 @@ def _check_spec(path: Path, spec: TableRow) -> None:
 def _expand(spec: TableRow, path: Path, per_wheel_names: set[str]) -> list[TableVariable]:
     """Rows -> scalar variables; `depends: [hub_z]` on a per-wheel row means the same wheel's hub_z."""
     variability = spec.variability or DEFAULT_VARIABILITY[spec.causality]
+    if variability == "continuous" and spec.type != "Real":  # FMI 2.0: only a Real can be continuous
+        variability = "discrete"
     start = _resolve_start(path, spec)
     if start is not None and spec.type in ("Real", "Integer"):
         if (spec.min is not None and start < spec.min) or (spec.max is not None and start > spec.max):
@@ -214,7 +226,7 @@ def _expand(spec: TableRow, path: Path, per_wheel_names: set[str]) -> list[Table
         expanded.append(
             TableVariable(
                 name=spec.name + suffix,
-                type=spec.type,
+                type="Integer" if spec.type == "Enumeration" else spec.type,
                 causality=spec.causality,
                 variability=variability,
                 unit=spec.unit,
@@ -227,6 +239,7 @@ def _expand(spec: TableRow, path: Path, per_wheel_names: set[str]) -> list[Table
                 state=spec.state,
                 on_demand=spec.on_demand,
                 wheel=wheel if spec.per_wheel else None,
+                items=spec.items,
             )
         )
     return expanded

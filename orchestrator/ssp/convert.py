@@ -25,7 +25,7 @@ from orchestrator.config.schema import RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.ssp.model import (
     COSIM_ANNOTATION_TYPE, COSIM_NS, OSP_ANNOTATION_TYPE, OSP_NS, Annotation, Component, Connection, Connector,
-    DefaultExperiment, Parameter, ParameterBinding, ParameterSet, System, SystemStructureDescription, Unit,
+    DefaultExperiment, Enumeration, Parameter, ParameterBinding, ParameterSet, System, SystemStructureDescription, Unit,
 )
 from orchestrator.ssp.read import Package
 from orchestrator.system import System as BuiltSystem
@@ -76,20 +76,30 @@ def _fmu_kind(variable) -> str:  # noqa: ANN001 (fmpy ScalarVariable)
     return "Integer" if variable.type == "Enumeration" else variable.type
 
 
-def _connectors(component, connected_inputs: set[str], units: dict[str, Unit]) -> list[Connector]:  # noqa: ANN001
-    """Every output (Real/Integer/Boolean), every parameter and the connected inputs only: fmpy's SSP
-    simulator sets every declared input each step, and would wire an unconnected one to the source
-    of the input declared before it."""
+def _connectors(component, connected: set[str], units: dict[str, Unit],  # noqa: ANN001
+                enumerations: dict[str, Enumeration]) -> list[Connector]:
+    """Every output (Real, Integer, Enumeration, Boolean; a String only when connected), every
+    parameter and the connected inputs only: fmpy's SSP simulator sets every declared input each step,
+    and would wire an unconnected one to the source of the input declared before it. An Enumeration
+    connector names its items' ssc:Enumeration, collected in `enumerations`."""
     connectors = []
     for variable in component.fmu.description.modelVariables:
         causality = variable.causality
-        if causality == "input" and f"{component.name}.{variable.name}" not in connected_inputs:
+        linked = f"{component.name}.{variable.name}" in connected
+        if causality == "input" and not linked:
             continue
         if causality not in ("input", "output", "parameter"):
             continue
         kind = _fmu_kind(variable)
-        if causality == "output" and kind == "String":
-            continue  # no SSP tool we know reads String outputs (fmpy cannot)
+        if causality == "output" and kind == "String" and not linked:
+            continue  # fmpy's SSP simulator cannot read a String output
+        if causality != "parameter" and variable.type == "Enumeration":
+            enumeration = _enumeration(variable)
+            if enumeration.name in enumerations and enumerations[enumeration.name].items != enumeration.items:
+                enumeration = Enumeration(f"{component.name}.{enumeration.name}", enumeration.items)  # another FMU's
+            enumerations.setdefault(enumeration.name, enumeration)
+            connectors.append(Connector(variable.name, causality, "Enumeration", enumeration=enumeration.name))
+            continue
         unit = variable.unit if kind == "Real" else None
         if unit:
             defined = _unit(unit)
@@ -99,6 +109,12 @@ def _connectors(component, connected_inputs: set[str], units: dict[str, Unit]) -
                 units[unit] = defined
         connectors.append(Connector(variable.name, causality, kind, unit))
     return connectors
+
+
+def _enumeration(variable) -> Enumeration:  # noqa: ANN001 (fmpy ScalarVariable)
+    """The items of an Enumeration variable's declared type, as an ssc:Enumeration of that name."""
+    declared = variable.declaredType
+    return Enumeration(declared.name, [(item.name, int(item.value)) for item in declared.items])
 
 
 def _parameters(component, files: dict[str, Path]) -> ParameterSet:  # noqa: ANN001 (a built Component)
@@ -158,13 +174,14 @@ def description_of(config: RunConfig, system: BuiltSystem, name: str
                    ) -> tuple[SystemStructureDescription, list[tuple[str, Path]]]:
     """The SSD of a built system, and the files the package carries besides it: (member, file) for
     each FMU, then for each file a String parameter names."""
-    connected_inputs = {link.target_name for link in system.links}
+    connected = {link.target_name for link in system.links} | {link.source_name for link in system.links}
     units: dict[str, Unit] = {}
+    enumerations: dict[str, Enumeration] = {}
     files: dict[str, Path] = {}
     components = []
     for c in system.components:
         parameters = _parameters(c, files)
-        components.append(Component(c.name, f"resources/{c.name}.fmu", _connectors(c, connected_inputs, units),
+        components.append(Component(c.name, f"resources/{c.name}.fmu", _connectors(c, connected, units, enumerations),
                                      [ParameterBinding(parameters)] if parameters.parameters else []))
     connections = []
     for link in system.links:
@@ -175,6 +192,7 @@ def description_of(config: RunConfig, system: BuiltSystem, name: str
     ssd = SystemStructureDescription(
         name, System("system", config.description, components, connections, [binding]),
         generation_tool="forestry-cosim", units=[units[unit] for unit in sorted(units)],
+        enumerations=list(enumerations.values()),
         default_experiment=DefaultExperiment(config.experiment.start, config.experiment.stop,
                                              [_osp_step_annotation(config.experiment.step),
                                               _experiment_annotation(config, system)]))

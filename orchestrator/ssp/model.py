@@ -45,6 +45,15 @@ class Connector:
     kind: str  # input, output, parameter, calculatedParameter or inout
     type: str | None = None  # Real, Integer, Boolean, String, Enumeration or Binary
     unit: str | None = None
+    enumeration: str | None = None  # for an Enumeration: the name of its ssc:Enumeration in the SSD
+
+
+@dataclass
+class Enumeration:
+    """A named set of items (name, value), which Enumeration connectors refer to."""
+
+    name: str
+    items: list[tuple[str, int]]
 
 
 @dataclass
@@ -141,6 +150,7 @@ class SystemStructureDescription:
     generation_tool: str | None = None
     units: list[Unit] = field(default_factory=list)
     default_experiment: DefaultExperiment | None = None
+    enumerations: list[Enumeration] = field(default_factory=list)
     annotations: list[Annotation] = field(default_factory=list)
     master_step_size: float | None = None
 

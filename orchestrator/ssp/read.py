@@ -27,7 +27,7 @@ from orchestrator.ssp import SSD_SUFFIX
 from orchestrator.ssp.model import (
     COSIM_ANNOTATION_TYPE, FMU_TYPE, OSP_ANNOTATION_TYPE, OSP_NS, SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS, SSV_TYPE,
     Annotation, Component, Connection, Connector, DefaultExperiment, Parameter, ParameterBinding, ParameterSet,
-    System, SystemStructureDescription, Unit,
+    System, SystemStructureDescription, Unit, Enumeration,
 )
 
 _VALUE_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
@@ -257,9 +257,10 @@ def _connectors(element: ET.Element) -> list[Connector]:
     connectors = []
     for connector in element.findall(f"{_q(SSD_NS, 'Connectors')}/{_q(SSD_NS, 'Connector')}"):
         typed = next((child for child in connector if child.tag in {_q(SSC_NS, t) for t in _VALUE_TYPES}), None)
-        connectors.append(Connector(connector.get("name", ""), connector.get("kind", ""),
-                                    None if typed is None else typed.tag.rsplit("}", 1)[-1],
-                                    None if typed is None else typed.get("unit")))
+        kind = None if typed is None else typed.tag.rsplit("}", 1)[-1]
+        connectors.append(Connector(connector.get("name", ""), connector.get("kind", ""), kind,
+                                    None if typed is None or kind == "Enumeration" else typed.get("unit"),
+                                    typed.get("name") if kind == "Enumeration" else None))
     return connectors
 
 
@@ -400,6 +401,22 @@ def _default_experiment(src: _Source, root: ET.Element) -> DefaultExperiment | N
 
 
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _enumerations(src: _Source, root: ET.Element) -> list[Enumeration]:
+    """The enumerations defined; an item whose value is not an integer is left out, with a notice."""
+    enumerations = []
+    for element in root.findall(f"{_q(SSD_NS, 'Enumerations')}/{_q(SSC_NS, 'Enumeration')}"):
+        items = []
+        for item in element.findall(_q(SSC_NS, "Item")):
+            try:
+                items.append((item.get("name", ""), int(item.get("value", ""))))
+            except ValueError:
+                src.notices.add("enumeration", f"{src.label}: {src.ssd_name}: ssc:Enumeration "
+                                f"'{element.get('name', '')}': item '{item.get('name', '')}' has no integer value; "
+                                "it is ignored")
+        enumerations.append(Enumeration(element.get("name", ""), items))
+    return enumerations
 
 
 def _units(src: _Source, root: ET.Element) -> list[Unit]:
@@ -554,7 +571,8 @@ def read_package(path: Path) -> Package:
     system.annotations = _annotations(element)
     ssd = SystemStructureDescription(
         root.get("name", ""), system, root.get("version", ""), root.get("generationTool"),
-        units=_units(src, root), default_experiment=_default_experiment(src, root), annotations=_annotations(root))
+        units=_units(src, root), default_experiment=_default_experiment(src, root), annotations=_annotations(root),
+        enumerations=_enumerations(src, root))
     ssd.master_step_size = _master_step_size(src, ssd)
     _note_drawings(src, root)
     _check_units(src, ssd)

@@ -18,7 +18,7 @@ from xml.etree import ElementTree as ET
 from orchestrator.errors import InputError
 from orchestrator.ssp.model import (
     FMU_TYPE, SSC_NS, SSD_MEMBER, SSD_NS, SSV_NS, SSV_TYPE, Annotation, Component, Connector, ParameterBinding,
-    ParameterSet, System, SystemStructureDescription, Unit,
+    ParameterSet, System, SystemStructureDescription, Unit, Enumeration,
 )
 
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed member times: the same description gives the same package
@@ -87,7 +87,9 @@ def _connectors(parent: ET.Element, connectors: list[Connector]) -> None:
     container = ET.SubElement(parent, _q(SSD_NS, "Connectors"))
     for connector in connectors:
         element = ET.SubElement(container, _q(SSD_NS, "Connector"), {"name": connector.name, "kind": connector.kind})
-        if connector.type is not None:
+        if connector.type == "Enumeration":
+            ET.SubElement(element, _q(SSC_NS, "Enumeration"), {"name": connector.enumeration or ""})
+        elif connector.type is not None:
             ET.SubElement(element, _q(SSC_NS, connector.type),
                           {"unit": connector.unit} if connector.unit and connector.type == "Real" else {})
 
@@ -117,6 +119,16 @@ def _system(parent: ET.Element, system: System) -> None:
     _annotations(element, system.annotations)
 
 
+def _enumerations(parent: ET.Element, enumerations: list[Enumeration]) -> None:
+    if not enumerations:
+        return
+    container = ET.SubElement(parent, _q(SSD_NS, "Enumerations"))
+    for enumeration in enumerations:
+        element = ET.SubElement(container, _q(SSC_NS, "Enumeration"), {"name": enumeration.name})
+        for name, value in enumeration.items:
+            ET.SubElement(element, _q(SSC_NS, "Item"), {"name": name, "value": str(value)})
+
+
 def _units(parent: ET.Element, units: list[Unit]) -> None:
     if not units:
         return
@@ -142,6 +154,7 @@ def ssd_xml(ssd: SystemStructureDescription) -> bytes:
         attributes["generationTool"] = ssd.generation_tool
     root = ET.Element(_q(SSD_NS, "SystemStructureDescription"), attributes)
     _system(root, ssd.system)
+    _enumerations(root, ssd.enumerations)
     _units(root, ssd.units)
     experiment = ssd.default_experiment
     if experiment is not None:
