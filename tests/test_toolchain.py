@@ -141,7 +141,7 @@ def test_fixtures_are_built_by_the_tests_with_the_product_builder(fmus):
     not build them; the test session builds them with the same builder into build/tests/fmus."""
     product = {f.name for f in build_module.model_folders()}
     fixtures = {f.name for f in build_module.model_folders(FIXTURE_FMU_SRC)}
-    assert fixtures == {"quarter_body", "crash_probe", "end_probe"} and not product & fixtures
+    assert fixtures == {"quarter_body", "crash_probe", "end_probe", "type_probe"} and not product & fixtures
     assert all(fmus[name].parent == FIXTURE_FMUS for name in fixtures)
 
 

@@ -2,7 +2,7 @@
 
 The component is named after the FMU's model identifier; the experiment is the FMU's
 DefaultExperiment (startTime, default 0; stopTime and stepSize, which must be given there or with
-`--set experiment.stop=T` / `--set experiment.step=H`); every Real output is recorded; the metrics,
+`--set experiment.stop=T` / `--set experiment.step=H`); every output is recorded (of every type); the metrics,
 which need a machine's seat and tires, are off. `--set` takes the keys of a run configuration
 (`experiment.stop=2`, `record.csv=true`, ...) and, for any other key, a parameter of the FMU by its
 own name (`--set end_at=0.5`, also a structured name such as `body.m=3`).
