@@ -171,3 +171,20 @@ def test_parameters_of_every_type_are_set(fmus):
                  "components.a.parameters.invert=true", "components.a.parameters.prefix=k=")
     first = result.frame().iloc[0]
     assert (first["a.count"], first["a.phase"], first["a.flag"], first["a.label"]) == (5, 1, False, "k=2")
+
+
+def test_the_string_series_survives_a_crash_of_the_run(fmus, tmp_path, capsys):
+    """The pair beside crash_probe, which raises SIGSEGV in fmi2DoStep from t = 0.5 s (after a and b
+    stepped, in the configuration's order): `cosim run` exits 1 and writes the series up to 0.5 s, its
+    String columns read back from the memory the crashed child shared."""
+    config = yaml.safe_load(CONFIG.read_text())
+    config["components"] = {**{name: {"fmu": str(FIXTURE_FMUS / "type_probe.fmu")} for name in "ab"},
+                            "probe": {"fmu": str(FIXTURE_FMUS / "crash_probe.fmu"), "parameters": {"crash_after": 0.5}}}
+    path = tmp_path / "crash.yaml"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 1
+    assert "probe (crash_probe.fmu) crashed with signal SIGSEGV" in capsys.readouterr().out
+    frame = pd.read_parquet(tmp_path / "out" / "timeseries.parquet")
+    assert frame["time"].iloc[-1] == pytest.approx(0.5) and len(frame) == 6
+    assert frame["b.label_echo"].tolist() == expected("gauss-seidel")["b.label_echo"][:6]
+    assert frame["a.count"].dtype == np.int32 and frame["a.flag"].tolist() == expected("gauss-seidel")["a.flag"][:6]

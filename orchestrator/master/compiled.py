@@ -1,6 +1,6 @@
 """The compiled master: `native_loop.c`, built once with the system C compiler and called with ctypes.
 
-Python prepares the tables (component handles, the FMUs' own fmi2SetReal / fmi2DoStep / fmi2GetReal
+Python prepares the tables (component handles, the FMUs' own fmi2Set* / fmi2DoStep / fmi2Get*
 function pointers, buffer slots, each observer's settings) and makes one call that runs the whole
 experiment in C. Every struct is mirrored here with ctypes; loading the library checks the mirrors
 against the library's own layout version and struct sizes, and `Failure` against its failure names.
@@ -17,7 +17,7 @@ import numpy as np
 
 from orchestrator.errors import BuildError
 from orchestrator.fmu.c_helpers import load_helper
-from orchestrator.master.loaded import LoadedSystem, steps_of
+from orchestrator.master.loaded import TYPED, LoadedSystem, steps_of
 from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
@@ -276,7 +276,7 @@ class NativeMaster:
         """The non-Real ports of one component: functions, value references, slots, scratch."""
         c.typed = 1
         scratch = {"Integer": ctypes.c_int, "Boolean": ctypes.c_int, "String": c_char_p}  # fmi2Integer, fmi2Boolean, fmi2String
-        for kind in ("Integer", "Boolean", "String"):
+        for kind in TYPED:
             setattr(c, f"set_{kind.lower()}", _function_address(slave, f"fmi2Set{kind}"))
             setattr(c, f"get_{kind.lower()}", _function_address(slave, f"fmi2Get{kind}"))
             for direction, ports in (("inputs", component.typed_inputs[kind]), ("outputs", component.typed_outputs[kind])):

@@ -18,12 +18,12 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.fmu.callbacks import MessageLog
 from orchestrator.master.strings import StringTable
 from orchestrator.system import System
+from orchestrator.system.assembly import C_TYPE
 from orchestrator.system.bindings import bound_source, expand_overrides
 
 
-# The fmi2 C types beyond fmi2Real, each exchanged with its own fmi2Set/fmi2Get; an Enumeration is an fmi2Integer.
+# The fmi2 C types beyond fmi2Real, each exchanged with its own fmi2Set/fmi2Get (an Enumeration is an fmi2Integer).
 TYPED = ("Integer", "Boolean", "String")
-C_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
 
 
 @dataclass

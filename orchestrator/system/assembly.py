@@ -54,16 +54,15 @@ class RecordedSignal:
 
 
 TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
-# FMI 2.0 passes Integer and Enumeration values as the same fmi2Integer; nothing else converts.
-_SAME_C_TYPE = {"Enumeration": "Integer"}
+# The fmi2 C type of each FMI type: FMI 2.0 passes an Enumeration as an fmi2Integer; nothing else converts.
+C_TYPE = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean", "String": "String"}
 CONNECTABLE = ("a connection joins an output and an input of the same type (Real, Integer, Boolean, String, "
                "Enumeration), or an Integer and an Enumeration (both fmi2Integer)")
 
 
 def connectable(source_type: str, target_type: str) -> bool:
     """Whether an output of FMI type `source_type` can feed an input of `target_type`."""
-    return source_type in TYPES and _SAME_C_TYPE.get(source_type, source_type) == _SAME_C_TYPE.get(target_type,
-                                                                                                  target_type)
+    return source_type in C_TYPE and C_TYPE[source_type] == C_TYPE.get(target_type)
 
 
 @dataclass
@@ -226,7 +225,7 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
                 raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
             fed[target] = source
             links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference, where,
-                              _SAME_C_TYPE.get(target_var.type, target_var.type)))
+                              C_TYPE[target_var.type]))
     return links
 
 
