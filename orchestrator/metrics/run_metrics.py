@@ -35,6 +35,11 @@ def _matching(columns: list[str], pattern: str, key: str) -> list[str]:
     return names
 
 
+def _real_columns(frame: pd.DataFrame) -> list[str]:
+    """The float64 columns: the Real signals (a series keeps each signal's type; metrics read Reals)."""
+    return [name for name, dtype in frame.dtypes.items() if dtype == np.float64]
+
+
 def preload() -> None:
     """Import what `evaluate` needs (pandas, scipy.signal: seconds on a loaded machine) now, so that a
     worker pays it while starting, not inside its first, timed evaluation."""
@@ -118,11 +123,12 @@ def _seat(kept: pd.DataFrame, seat: SeatSignals, fs: float, exposure: float | No
 def _tire_loads(frame: pd.DataFrame, kept: pd.DataFrame, criteria: MetricsConfig) -> tuple[dict, list[str]]:
     """RMS of each dynamic tire force about its static load, N, and the forces' signal names."""
     static_rows = frame.iloc[0]
-    forces = _matching(list(frame.columns), criteria.tire_forces, "tire_forces")
+    reals = _real_columns(frame)
+    forces = _matching(reals, criteria.tire_forces, "tire_forces")
     if criteria.tire_static is None:
         static = {name: float(static_rows[name]) for name in forces}
     else:
-        statics = _matching(list(frame.columns), criteria.tire_static, "tire_static")
+        statics = _matching(reals, criteria.tire_static, "tire_static")
         if len(statics) != len(forces):
             raise InputError(f"metrics.tire_static: {len(statics)} signals for {len(forces)} tire forces")
         static = {force: float(kept[name].iloc[0]) for force, name in zip(forces, statics)}

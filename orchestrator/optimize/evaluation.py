@@ -136,7 +136,7 @@ def check_design_targets(config: OptimizeConfig, system: System) -> None:
         raise InputError(f"base {config.base}: metrics.enabled is false, but the objectives are the run's metrics")
     try:
         check_before_run(experiment.stop - experiment.start, system.config.metrics,
-                         [s.name for s in system.recorded], "the base run's experiment.stop")
+                         [s.name for s in system.recorded if s.type == "Real"], "the base run's experiment.stop")
     except InputError as e:
         raise InputError(f"base {config.base}: {e}") from None
     known = set(SLOPE_METRICS) | set(METRIC_NAMES)

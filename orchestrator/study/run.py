@@ -170,7 +170,7 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
     prepared = prepare(config_path, overrides)
     experiment = prepared.config.experiment
     check_before_run(experiment.stop - experiment.start, prepared.config.metrics,
-                     [s.name for s in prepared.system.recorded],
+                     [s.name for s in prepared.system.recorded if s.type == "Real"],
                      f"{prepared.loaded.origin(('experiment', 'stop'))}: experiment.stop")
     out = out or Path("results") / Path(config_path).stem
     # Ctrl-C from here on sets a flag: the run stops at its next progress check, and the results
@@ -245,7 +245,8 @@ def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> t
     except SimulationError as e:  # failed before the first step: no time series to keep
         result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
                            values=np.empty((0, len(prepared.system.recorded))), status="failed",
-                           reason=str(e), failure_time=prepared.config.experiment.start)
+                           reason=str(e), failure_time=prepared.config.experiment.start,
+                           types=[s.type for s in prepared.system.recorded])
     for thread in importing:
         thread.join()
     if bar:
