@@ -47,6 +47,15 @@ class Connector:
     type: str | None = None  # Real, Integer, Boolean, String, Enumeration or Binary
     unit: str | None = None
     line: int | None = None
+    enumeration: str | None = None  # for an Enumeration: the name of its ssc:Enumeration in the SSD
+
+
+@dataclass
+class Enumeration:
+    """A named set of items (name, value), which Enumeration connectors refer to."""
+
+    name: str
+    items: list[tuple[str, int]]
 
 
 @dataclass
@@ -146,6 +155,7 @@ class SystemStructureDescription:
     generation_tool: str | None = None
     units: list[Unit] = field(default_factory=list)
     default_experiment: DefaultExperiment | None = None
+    enumerations: list[Enumeration] = field(default_factory=list)
     annotations: list[Annotation] = field(default_factory=list)
     master_step_size: float | None = None
 
