@@ -208,6 +208,14 @@ class CosimEvaluator:
             self.slope_simulator.close()
 
 
+class FunctionError(CosimError):
+    """The problem function raised, or tried to end the process, on a design."""
+
+
+class WrongAnswer(ValueError):
+    """The problem function's answer is not one value per objective."""
+
+
 class FunctionEvaluator:
     """A pure-function problem `module:callable`, f(x) -> objective values (or a dict of metrics)."""
 
@@ -215,32 +223,48 @@ class FunctionEvaluator:
         self.config = config
         module, _, name = config.function.partition(":")
         try:
-            self.function: Callable = getattr(importlib.import_module(module), name)
+            function = getattr(importlib.import_module(module), name)
         except (ImportError, AttributeError) as e:
             raise InputError(f"function: cannot import '{config.function}': {e}") from None
+        except Exception as e:  # the module's own code failed while it was imported
+            raise InputError(f"function: importing '{module}' for '{config.function}' raised "
+                             f"{type(e).__name__}: {str(e)[:200]}") from None
+        if not callable(function):
+            raise InputError(f"function: '{config.function}' is of type {type(function).__name__}, not a function; expected "
+                             "module:callable, a function f(x) of the design vector")
+        self.function: Callable = function
 
     def metrics(self, x: np.ndarray) -> dict[str, Any]:
-        values = self.function(np.asarray(x, dtype=float))
+        try:
+            values = self.function(np.asarray(x, dtype=float))
+        except SystemExit as e:
+            raise FunctionError(f"{self.config.function} called sys.exit({repr(e.code)[:50]})") from None
         if isinstance(values, dict):
             return values
         values = np.atleast_1d(values)
-        if len(values) != len(self.config.objectives):
-            raise ValueError(f"function {self.config.function} returned {len(values)} values for the "
+        if values.ndim != 1 or len(values) != len(self.config.objectives):
+            raise WrongAnswer(f"function {self.config.function} returned {values.size} values for the "
                              f"{len(self.config.objectives)} objectives {', '.join(self.config.objectives)}")
         return {name: float(v) for name, v in zip(self.config.objectives, values)}
 
     def check_names(self) -> None:
-        """InputError when the function's answer at the lower bounds does not give the objectives and
-        constraints the config names (checked once, before any worker starts)."""
+        """InputError when the function, called once at the lower bounds before any worker starts,
+        raises or does not give the objectives and constraints the config names."""
+        lower = np.array([v.lower for v in self.config.variables])
         try:
-            values = self.metrics(np.array([v.lower for v in self.config.variables]))
-        except ValueError as e:
+            values = self.metrics(lower)
+        except WrongAnswer as e:
             raise InputError(f"objectives: {e}") from None
+        except Exception as e:  # the user's code failed on the first design: nothing can run
+            what = str(e) if isinstance(e, FunctionError) else \
+                f"{self.config.function} raised {type(e).__name__}: {str(e)[:200]}"
+            raise InputError(f"function: {what} (called with the lower bounds {[float(v) for v in lower][:10]}); "
+                             "expected f(x) -> objective values") from None
         for key, name in [*(("objectives", o) for o in self.config.objectives),
                           *(("constraints", c.metric) for c in self.config.constraints)]:
             if name not in values:
                 raise InputError(f"{key}: '{name}' is not among what {self.config.function} returns"
-                                 f"{did_you_mean(name, values)}; it returns {', '.join(values)}")
+                                 f"{did_you_mean(name, values)}; it returns {', '.join(map(str, values))[:300]}")
 
     def close(self) -> None:
         pass

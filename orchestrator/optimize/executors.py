@@ -92,7 +92,14 @@ class _Worker:
     def wait_ready(self) -> None:
         if not self.connection.poll(WORKER_START_TIMEOUT):
             raise InputError(f"worker {self.name} did not start within {WORKER_START_TIMEOUT:.0f} s")
-        kind, detail = self.connection.recv()
+        try:
+            kind, detail = self.connection.recv()
+        except (EOFError, OSError):  # the process ended while it loaded the problem (an FMU's exit())
+            self.process.join(timeout=5)
+            raise InputError(f"worker {self.name} ended while loading the problem "
+                             f"({_describe_exit(self.process.exitcode)}): an FMU of the base run (or the problem "
+                             "function's module) ends the process that loads it; 'cosim run' of the base config "
+                             "names the FMU") from None
         if kind == "init_error":
             raise InputError(f"worker could not load the problem: {detail}")
 
@@ -276,6 +283,9 @@ class DaskExecutor:
             raise InputError(f"--scheduler {address}: no Dask scheduler answered within {connect_timeout:g} s "
                              f"({type(e).__name__}); start one with 'dask scheduler' and workers with "
                              f"'dask worker {address}'") from None
+        except Exception as e:  # something answered, but not in Dask's protocol (a proxy, another server)
+            raise InputError(f"--scheduler {address}: what answered there is not a Dask scheduler "
+                             f"({type(e).__name__}: {str(e)[:120]}); give the address of 'dask scheduler'") from None
         self.replaced = 0
         self.shipped = None  # the bundle on the workers: sent once with the first designs
 
