@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import stat
 from pathlib import Path
 
 from orchestrator.errors import InputError
@@ -37,13 +38,44 @@ def refuse_unusable_folder(path: Path, option: str) -> None:
         raise InputError(f"{option} {path}: cannot make the folder there ({blocking} is not writable)")
 
 
+def refuse_unsafe_entries(folder: Path, names: list[str], option: str, shared: tuple[str, ...] = ()) -> None:
+    """InputError unless each of `names` in `folder` is absent or a regular file: a symbolic link,
+    a folder, a FIFO or a device there would make a read or write land elsewhere (or block). The
+    files in `shared`, written in place, must also have no second hard link (another folder's file)."""
+    for name in names:
+        path = Path(folder) / name
+        try:
+            info = os.lstat(path)
+        except FileNotFoundError:
+            continue
+        if stat.S_ISLNK(info.st_mode):
+            raise InputError(f"{option} {folder}: {name} is a symbolic link (to {os.readlink(path)}); cosim reads "
+                             "and writes only the files of its folder itself; remove the link")
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+            raise InputError(f"{option} {folder}: {name} is {kind}; cosim writes a regular file there; remove it")
+        if name in shared and info.st_nlink > 1:
+            raise InputError(f"{option} {folder}: {name} has {info.st_nlink - 1} other hard link(s); writing it "
+                             "would change a file outside the folder; copy the folder instead of linking it")
+
+
 class FolderLock:
     """An flock on FOLDER/.cosim-lock for this process's lifetime (or until `release`); InputError
-    when another process holds it. The lock file holds the owner's process id, for the message."""
+    when another process holds it, or when the lock file is a symbolic link or not a regular file.
+    The lock file holds the owner's process id, for the message: written at once, or (`announce`
+    false) only by `announce()`, so that a command refused after locking leaves the file unchanged."""
 
-    def __init__(self, folder: Path, what: str) -> None:
+    def __init__(self, folder: Path, what: str, announce: bool = True) -> None:
         self.path = Path(folder) / LOCK_NAME
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        self.created = not os.path.lexists(self.path)
+        try:
+            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
+        except OSError as e:
+            kind = "a symbolic link" if os.path.islink(self.path) else f"not usable ({e.strerror})"
+            raise InputError(f"{what} {folder}: {LOCK_NAME} is {kind}; remove it") from None
+        if not stat.S_ISREG(os.fstat(self.fd).st_mode) or os.fstat(self.fd).st_nlink > 1:
+            os.close(self.fd)
+            raise InputError(f"{what} {folder}: {LOCK_NAME} is not a regular file of this folder; remove it")
         try:
             fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -51,8 +83,19 @@ class FolderLock:
             os.close(self.fd)
             raise InputError(f"{what} {folder}: another cosim process ({owner}) is using this folder; "
                              "wait for it to end") from None
+        if announce:
+            self.announce()
+
+    def announce(self) -> None:
+        """Write this process's id into the lock file."""
         os.ftruncate(self.fd, 0)
-        os.write(self.fd, f"{os.getpid()}\n".encode())
+        os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
+
+    def abandon(self) -> None:
+        """Release after a refusal: a lock file this lock created is removed again."""
+        if self.created and self.fd >= 0:
+            os.unlink(self.path)
+        self.release()
 
     def release(self) -> None:
         if self.fd >= 0:

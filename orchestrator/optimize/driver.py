@@ -11,7 +11,10 @@ front as an uninterrupted run. Nothing in a result folder is ever unpickled or i
 
 from __future__ import annotations
 
+import copy
 import json
+import math
+import os
 import signal
 import sys
 import time
@@ -26,8 +29,8 @@ from pymoo.core.problem import Problem
 from pymoo.problems.static import StaticProblem
 
 from orchestrator.config.loader import dump_yaml, read_yaml_mapping
-from orchestrator.errors import InputError
-from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unusable_folder
+from orchestrator.errors import InputError, SimulationError
+from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unsafe_entries, refuse_unusable_folder
 from orchestrator.optimize.evaluation_archive import Archive, design_key
 from orchestrator.optimize.bundle import BaseRun, pack
 from orchestrator.optimize.evaluation import FunctionEvaluator, build_base_system, check_design_targets
@@ -36,11 +39,18 @@ from orchestrator.optimize.session import (Checkpoint, HypervolumeStall, MaxGene
 from orchestrator.optimize.session import run as run_session
 from orchestrator.optimize.executors import DaskExecutor, LocalExecutor, check_executor_args
 from orchestrator.optimize.front import feasible_front
-from orchestrator.optimize.outputs import write_outputs, write_text_atomic
+from orchestrator.optimize.outputs import OUTPUT_FILES, temporary_name, write_outputs, write_text_atomic
 from orchestrator.optimize.spec import OptimizeConfig, config_hash, read_optimize_config
 from orchestrator.stop_signals import Interrupted
 
 STATE_FILE = "state.json"
+ARCHIVE_FILE = "evaluations.sqlite"
+ARCHIVE_SIDECARS = tuple(ARCHIVE_FILE + suffix for suffix in ("-wal", "-shm", "-journal"))
+# Every file cosim optimize reads or writes in its folder (written whole through its temporary file,
+# or, the archive and the lock, in place).
+WRITTEN_WHOLE = ("config.yaml", STATE_FILE, *OUTPUT_FILES)
+FOLDER_FILES = (*WRITTEN_WHOLE, *(temporary_name(n) for n in WRITTEN_WHOLE), ARCHIVE_FILE, *ARCHIVE_SIDECARS, LOCK_NAME)
+MAX_STATE_BYTES = 128 * 2**20  # a million generations of history, with room
 
 
 class BoundsProblem(Problem):
@@ -96,19 +106,40 @@ def load_state(folder: Path) -> State:
     """The folder's state.json, or InputError naming it and what is wrong."""
     path = folder / STATE_FILE
     try:
+        if os.lstat(path).st_size > MAX_STATE_BYTES:
+            raise ValueError(f"larger than {MAX_STATE_BYTES // 2**20} MiB")
         data = json.loads(path.read_text(encoding="utf-8"))
         state = State(**data)
         state.history = [(int(g), int(n), float(hv)) for g, n, hv in state.history]
         if not (isinstance(state.generation, int) and state.generation >= 0 and isinstance(state.config_hash, str)
-                and isinstance(state.evaluations, int) and isinstance(state.seconds, dict)):
+                and isinstance(state.evaluations, int) and isinstance(state.seconds, dict)
+                and (state.stop_reason is None or isinstance(state.stop_reason, str))):
             raise ValueError("a field has the wrong type")
         state.seconds = {k: float(state.seconds.get(k, 0.0)) for k in ("evaluations", "algorithm", "total")}
         if state.reference_point is not None:
             state.reference_point = [float(v) for v in state.reference_point]
-    except (OSError, UnicodeDecodeError, ValueError, TypeError) as e:
+        _check_history(state)
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, RecursionError) as e:
         raise InputError(f"--resume {folder}: {path.name} is unreadable or not written by cosim "
-                         f"({type(e).__name__}: {e}); the folder cannot be resumed") from None
+                         f"({type(e).__name__}: {str(e)[:200]}); the folder cannot be resumed") from None
     return state
+
+
+def _check_history(state: State) -> None:
+    """ValueError unless the history is the one cosim writes: one entry per generation 1 .. generation,
+    evaluations never fewer than before and the last one the state's count, finite hypervolumes."""
+    generations = [g for g, _, _ in state.history]
+    if generations != list(range(1, state.generation + 1)):
+        raise ValueError(f"generation {state.generation} with a history of generations {generations[:5]}"
+                         f"{' ...' if len(generations) > 5 else ''}")
+    counts = [n for _, n, _ in state.history]
+    if any(b < a for a, b in zip(counts, counts[1:])) or (counts and counts[-1] != state.evaluations) \
+            or state.evaluations < 0:
+        raise ValueError(f"the history's evaluation counts {counts[:5]} do not end at evaluations: {state.evaluations}")
+    if not all(math.isfinite(hv) and hv >= 0 for _, _, hv in state.history):
+        raise ValueError("a hypervolume of the history is not a finite number")
+    if state.reference_point is not None and not all(math.isfinite(v) for v in state.reference_point):
+        raise ValueError("reference_point holds a value that is not finite")
 
 
 def new_algorithm(config: OptimizeConfig, problem: Problem) -> NSGA2:
@@ -125,29 +156,68 @@ def tell(config: OptimizeConfig, problem: Problem, algorithm: NSGA2, population:
 
 def replay(config: OptimizeConfig, problem: Problem, archive: Archive, state: State, out: Path) -> NSGA2:
     """The algorithm after the state's generations, rebuilt from the archive alone (no simulation);
-    InputError when the archive lacks a design those generations evaluated."""
+    InputError, before anything is written, unless the archive is exactly one this state can have
+    left: every row of this problem, each of a generation the replay asks for it (the state's
+    generations, or the next one, which a stopped session may have begun), as many rows of the done
+    generations as the state counted, and none the replay lacks."""
+    def refuse(what: str) -> InputError:
+        return InputError(f"--resume {out}: {ARCHIVE_FILE} {what}; the archive is not the one of this state "
+                          f"({STATE_FILE}) or was changed (restore it, or start a new folder)")
+
+    by_generation = _rows_by_generation(config, archive, state, refuse)
+    done = sum(len(by_generation.get(g, ())) for g in range(1, state.generation + 1))
+    if done != state.evaluations:
+        raise refuse(f"holds {done} evaluations of generations 1 to {state.generation}, {STATE_FILE} recorded "
+                     f"{state.evaluations}")
     algorithm = new_algorithm(config, problem)
-    rows = archive.count(state.config_hash)
-    if rows < state.evaluations:
-        raise InputError(f"--resume {out}: evaluations.sqlite holds {rows} evaluations of this problem, "
-                         f"{STATE_FILE} recorded {state.evaluations}; the archive is not the one of this state "
-                         "(restore it, or start a new folder)")
     for generation in range(1, state.generation + 1):
         population = algorithm.ask()
         records = [archive.lookup(state.config_hash, x) for x in population.get("X")]
         missing = sum(r is None for r in records)
         if missing:
-            raise InputError(f"--resume {out}: evaluations.sqlite lacks {missing} of the {len(records)} designs "
-                             f"of generation {generation}, which {STATE_FILE} records as done; the archive is "
-                             "not the one of this state (restore it, or start a new folder)")
-        asked = {design_key(x) for x in population.get("X")}
-        stray = [key for key in archive.keys_of(state.config_hash, generation) if key not in asked]
-        if stray:
-            raise InputError(f"--resume {out}: evaluations.sqlite holds {len(stray)} evaluations of generation "
-                             f"{generation} that the optimization did not ask for; the archive was changed "
-                             "(restore it, or start a new folder)")
+            raise refuse(f"lacks {missing} of the {len(records)} designs of generation {generation}, which "
+                         f"{STATE_FILE} records as done")
+        _refuse_unasked(by_generation.get(generation, []), population.get("X"), generation, refuse)
         tell(config, problem, algorithm, population, records)
+    following = state.generation + 1
+    if by_generation.get(following):  # begun when the session stopped: only designs it asks for
+        _refuse_unasked(by_generation[following], copy.deepcopy(algorithm).ask().get("X"), following, refuse)
     return algorithm
+
+
+def _rows_by_generation(config: OptimizeConfig, archive: Archive, state: State, refuse) -> dict[int, list[str]]:  # noqa: ANN001
+    """Design keys of the archive by generation; `refuse(what)` for a row cosim cannot have written."""
+    meta = archive.meta()
+    if meta and meta != {"config_hash": json.dumps(state.config_hash)}:
+        raise refuse(f"belongs to another problem (its meta table says {str(meta)[:120]})")
+    n_constraints = len(config.constraints)
+    by_generation: dict[int, list[str]] = {}
+    for k, (chash, key, generation, row) in enumerate(archive.every_row(), start=1):
+        where = f"row {k} (generation {str(generation)[:20]})"
+        if chash != state.config_hash:
+            raise refuse(f"{where} is of another problem (hash {str(chash)[:20]}, this one {state.config_hash})")
+        if not isinstance(key, str) or key != design_key(row["x"]):
+            raise refuse(f"{where}: its design key is not the one of its design")
+        if not isinstance(generation, int) or not 1 <= generation <= state.generation + 1:
+            known = f"1 to {state.generation}, or {state.generation + 1} begun" if state.generation else \
+                f"only 1, begun before any {STATE_FILE} was written"
+            raise refuse(f"{where}: generation {str(generation)[:20]} is none that the folder knows ({known})")
+        objectives, constraints = row["objectives"], row["constraints"]
+        if row["status"] == "failed" and objectives is not None or row["status"] != "failed" and (
+                objectives is None or len(objectives) != len(config.objectives)
+                or constraints is None or len(constraints) != n_constraints):
+            raise refuse(f"{where}: its objectives or constraints do not fit its status '{row['status']}' and "
+                         f"the {len(config.objectives)} objectives and {n_constraints} constraints")
+        by_generation.setdefault(generation, []).append(key)
+    return by_generation
+
+
+def _refuse_unasked(keys: list[str], X: Any, generation: int, refuse) -> None:  # noqa: ANN001
+    asked = {design_key(x) for x in X}
+    stray = [key for key in keys if key not in asked]
+    if stray:
+        raise refuse(f"holds {len(stray)} evaluations of generation {generation} that the optimization did "
+                     "not ask for")
 
 
 def _differences(old: Any, new: Any, path: str = "") -> list[str]:
@@ -159,28 +229,56 @@ def _differences(old: Any, new: Any, path: str = "") -> list[str]:
     return [] if old == new else [f"{path}: {old!r} -> {new!r}"]
 
 
-def _prepare_folder(out: Path, resume: bool, resolved: dict, chash: str) -> State | None:
-    """The state to resume from (None: start from generation 1), or InputError before anything is written."""
-    if resume:
-        saved = read_yaml_mapping(out / "config.yaml", "saved configuration") if (out / "config.yaml").is_file() else {}
-        if not (out / STATE_FILE).is_file():
-            if saved and saved == resolved:  # stopped during generation 1: start over (same seed, same
-                return None                  # population); the archive supplies what had finished
-            old = " (its checkpoint.pkl is of an older cosim, which is never loaded)" if (out / "checkpoint.pkl").exists() else ""
-            raise InputError(f"--resume {out}: no {STATE_FILE} there (nothing to resume){old}")
-        state = load_state(out)
-        if state.config_hash != chash or saved != resolved:
-            diffs = _differences(saved, resolved) or ["(the problem's hash differs)"]
-            raise InputError(f"--resume {out}: the folder holds a different optimization; differences: "
-                             + "; ".join(diffs[:5]) + (" ..." if len(diffs) > 5 else ""))
-        if not (out / "evaluations.sqlite").is_file():
-            raise InputError(f"--resume {out}: evaluations.sqlite is missing, and {STATE_FILE} records "
-                             f"{state.evaluations} evaluations; the folder cannot be resumed")
-        return state
-    refuse_unusable_folder(out, "--out")
-    if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
-        raise InputError(f"--out {out}: folder exists and is not empty (use --resume to continue it, or another folder)")
-    return None  # a fresh folder: written only once the executor has started (see run_optimization)
+def _resumable_state(out: Path, resolved: dict, chash: str) -> tuple[State, bool]:
+    """The state to resume from, and whether the archive must be there; InputError before anything
+    is written. A folder stopped during generation 1 (config.yaml written, no state.json yet)
+    resumes from generation 0: same seed, same population, the archive supplying what had finished."""
+    saved = read_yaml_mapping(out / "config.yaml", "saved configuration") if (out / "config.yaml").is_file() else {}
+    if not (out / STATE_FILE).is_file():
+        if saved and saved == resolved:
+            return State(reference_point=resolved["optimization"]["reference_point"], config_hash=chash), False
+        old = " (its checkpoint.pkl is of an older cosim, which is never loaded)" if (out / "checkpoint.pkl").exists() else ""
+        raise InputError(f"--resume {out}: no {STATE_FILE} there (nothing to resume){old}")
+    state = load_state(out)
+    if state.config_hash != chash or saved != resolved:
+        diffs = _differences(saved, resolved) or ["(the problem's hash differs)"]
+        raise InputError(f"--resume {out}: the folder holds a different optimization; differences: "
+                         + "; ".join(diffs[:5]) + (" ..." if len(diffs) > 5 else ""))
+    if not (out / ARCHIVE_FILE).is_file():
+        raise InputError(f"--resume {out}: {ARCHIVE_FILE} is missing, and {STATE_FILE} records "
+                         f"{state.evaluations} evaluations; the folder cannot be resumed")
+    return state, True
+
+
+def _resumed(config: OptimizeConfig, problem: Problem, out: Path, resolved: dict, chash: str) -> tuple[State, NSGA2]:
+    """The state and the algorithm of a folder to resume (locked already), the archive checked whole
+    against the state; InputError before anything is written."""
+    state, archive_needed = _resumable_state(out, resolved, chash)
+    if not archive_needed and not (out / ARCHIVE_FILE).exists():
+        return state, new_algorithm(config, problem)
+    archive = Archive.open_existing(out / ARCHIVE_FILE)
+    try:
+        return state, replay(config, problem, archive, state, out)
+    finally:
+        archive.close()
+
+
+def _refuse_unsafe_folder(out: Path, resume: bool) -> None:
+    """InputError unless `out` is a folder to start in (absent, or empty but for a lock file) or, to
+    resume, an existing folder; neither it nor any file cosim uses in it a symbolic link, and each
+    such file regular (what cosim reads and writes stays inside the folder)."""
+    option = "--resume" if resume else "--out"
+    if out.is_symlink():
+        raise InputError(f"--out {out}: is a symbolic link; give the folder itself")
+    if resume and not out.is_dir():
+        raise InputError(f"--resume {out}: no such folder (nothing to resume)")
+    if not resume:
+        refuse_unusable_folder(out, "--out")
+        if out.exists() and any(p.name != LOCK_NAME for p in out.iterdir()):
+            raise InputError(f"--out {out}: folder exists and is not empty (use --resume to continue it, "
+                             "or another folder)")
+    if out.is_dir():
+        refuse_unsafe_entries(out, list(FOLDER_FILES), option, shared=(ARCHIVE_FILE, *ARCHIVE_SIDECARS, LOCK_NAME))
 
 
 def check_function_allowed(config: OptimizeConfig, origin: str, allow_code: bool) -> None:
@@ -215,37 +313,43 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     chash = config_hash(config, base_data)
     resolved = {"optimization": config.model_dump(mode="json"), "base": base_data}
     out = Path(out or Path("results") / f"optimize_{Path(config_path).stem}")
-    state = _prepare_folder(out, resume, resolved, chash)
     problem = BoundsProblem(config)
-    algorithm = None
-    if state is not None:
-        archive = Archive.open_existing(out / "evaluations.sqlite")
-        try:
-            algorithm = replay(config, problem, archive, state, out)
-        finally:
-            archive.close()
-    lock = FolderLock(out, "--resume") if resume else None  # after the checks: a refusal writes nothing
-    # Start the workers (or reach the scheduler) before writing anything: a refusal there (no
-    # scheduler, a worker that cannot load the problem) must not leave a half-made folder behind.
-    bundle = pack(config, base)
-    executor = DaskExecutor(config, scheduler, bundle=bundle) if scheduler else \
-        LocalExecutor(config, workers or 2, bundle=bundle)
-    if state is None:
+    _refuse_unsafe_folder(out, resume)
+    lock, state, algorithm = None, None, None
+    try:
+        if resume:  # locked while it is checked; the lock file is left as it was if the resume is refused
+            lock = FolderLock(out, "--resume", announce=False)
+            state, algorithm = _resumed(config, problem, out, resolved, chash)
+        # Start the workers (or reach the scheduler) before writing anything: a refusal there (no
+        # scheduler, a worker that cannot load the problem) must not leave a half-made folder behind.
+        bundle = pack(config, base)
+        executor = DaskExecutor(config, scheduler, bundle=bundle) if scheduler else \
+            LocalExecutor(config, workers or 2, bundle=bundle)
+    except BaseException:
+        if lock is not None:
+            lock.abandon()
+        raise
+    if lock is not None:
+        lock.announce()
+    else:
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             executor.close()
             raise InputError(f"--out {out}: cannot make the folder ({e.strerror})") from None
-        if lock is None:
+        try:
             lock = FolderLock(out, "--out")
-            if (out / "config.yaml").exists():  # another run made the folder while the workers started
-                lock.release()
-                executor.close()
-                raise InputError(f"--out {out}: another cosim optimize started in this folder meanwhile")
+        except InputError:
+            executor.close()
+            raise
+        if (out / "config.yaml").exists():  # another run made the folder while the workers started
+            lock.release()
+            executor.close()
+            raise InputError(f"--out {out}: another cosim optimize started in this folder meanwhile")
         write_text_atomic(out / "config.yaml", dump_yaml(resolved))
         state = State(reference_point=config.reference_point, config_hash=chash)
         algorithm = new_algorithm(config, problem)
-    archive = Archive(out / "evaluations.sqlite")
+    archive = Archive(out / ARCHIVE_FILE)
     archive.set_meta("config_hash", chash)
     session = Session(config, problem, algorithm, archive, executor, state, out, tell,
                       seconds_before=state.seconds["total"])
@@ -283,4 +387,21 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
           f"{len(front)} designs on the front; stopped: {stop_reason}", file=stream)
     print(f"  written: {out}/ (pareto.csv, hypervolume.csv, pareto.png, hypervolume.png, evaluations.sqlite, "
           f"config.yaml, run.json)", file=stream)
+    if all_records and counts["failed"] == len(all_records):
+        raise SimulationError(every_evaluation_failed(all_records, out))
     return 0
+
+
+def every_evaluation_failed(records: list[dict], out: Path) -> str:
+    """The message of an optimization in which no evaluation succeeded: the most common reason, how
+    often, and where the others are."""
+    reasons: dict[str, list[dict]] = {}
+    for record in records:
+        reasons.setdefault(record.get("reason") or "no reason recorded", []).append(record)
+    reason, alike = max(reasons.items(), key=lambda item: len(item[1]))
+    example = alike[0]
+    worker = f", worker {example['worker']}" if example.get("worker") else ""
+    shown = reason if len(reason) <= 300 else reason[:300] + " ..."
+    return (f"every evaluation failed ({len(records)} of {len(records)}), so there is no front; the most common "
+            f"reason ({len(alike)} of them, e.g. generation {example['generation']}{worker}): {shown}. Each "
+            f"evaluation's reason is in {out / ARCHIVE_FILE}")

@@ -55,18 +55,68 @@ class Archive:
 
     @classmethod
     def open_existing(cls, path: Path) -> "Archive":
-        """An existing archive, read-only (a folder to resume is checked before anything is written)."""
+        """An existing archive, read-only (a folder to resume is checked before anything is written);
+        InputError unless it is an SQLite file holding exactly the tables cosim creates (no trigger,
+        view or other table, `user_version` 0), whole."""
         archive = cls.__new__(cls)
         archive.path = Path(path)
         try:
-            archive.connection = sqlite3.connect(f"file:{archive.path.resolve()}?mode=ro", uri=True, timeout=30.0)
-            tables = {r[0] for r in archive.connection.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            # Without a write-ahead log every row is in the file itself: opened immutable, SQLite
+            # creates no -wal and -shm files beside it, so a refused resume leaves the folder as it was.
+            immutable = "" if Path(f"{archive.path}-wal").exists() else "&immutable=1"
+            archive.connection = sqlite3.connect(f"file:{archive.path.resolve()}?mode=ro{immutable}", uri=True,
+                                                 timeout=30.0)
+            archive.connection.execute("PRAGMA trusted_schema = OFF")
+            found = archive._schema()
+            problem = archive._structure_problem(found)
         except sqlite3.DatabaseError as e:
-            raise InputError(f"{path}: not an evaluation archive of cosim ({e}); it is left as it is") from None
-        if "evaluations" not in tables:
-            archive.close()
-            raise InputError(f"{path}: holds no evaluations table; not an evaluation archive of cosim")
+            problem = f"not an evaluation archive of cosim ({e})"
+        if problem:
+            if hasattr(archive, "connection"):
+                archive.close()
+            raise InputError(f"{path}: {problem}; it is left as it is (restore it, or start a new folder)")
         return archive
+
+    def _schema(self) -> list[tuple]:
+        return sorted(self.connection.execute("SELECT type, name, tbl_name, sql FROM sqlite_master"),
+                      key=lambda r: (r[0], r[1]))
+
+    def _structure_problem(self, found: list[tuple]) -> str | None:
+        """What makes the open file other than an archive cosim wrote, or None."""
+        names = {r[1] for r in found}
+        if "evaluations" not in names:
+            return "holds no evaluations table; not an evaluation archive of cosim"
+        expected = sqlite3.connect(":memory:")
+        expected.executescript(SCHEMA)
+        wanted = sorted(expected.execute("SELECT type, name, tbl_name, sql FROM sqlite_master"),
+                        key=lambda r: (r[0], r[1]))
+        expected.close()
+        if found != wanted:
+            extra = sorted({f"{r[0]} {r[1]}" for r in found} - {f"{r[0]} {r[1]}" for r in wanted})
+            what = f"holds {', '.join(extra)}, which cosim never creates" if extra else \
+                "its tables are not the ones cosim creates"
+            return f"{what}; not an evaluation archive as cosim writes it"
+        version = self.connection.execute("PRAGMA user_version").fetchone()[0]
+        if version != 0:
+            return f"its user_version is {version}, cosim writes 0; not an evaluation archive as cosim writes it"
+        check = self.connection.execute("PRAGMA quick_check").fetchone()[0]
+        if check != "ok":
+            return f"damaged ({str(check)[:200]})"
+        return None
+
+    def meta(self) -> dict[str, str]:
+        """The meta table as written (JSON text by key)."""
+        return dict(self.connection.execute("SELECT key, value FROM meta"))
+
+    def every_row(self) -> list[tuple]:
+        """(config_hash, design_key, generation, row as `rows` gives it) of every row, in order."""
+        cursor = self.connection.execute(
+            "SELECT config_hash, design_key, generation, x, objectives, constraints, status FROM evaluations ORDER BY id")
+        found = []
+        for chash, key, g, x, f, c, s in cursor:
+            x, f, c, _ = self._decoded(x, f, c, None)
+            found.append((chash, key, g, {"x": x, "objectives": f, "constraints": c, "status": s}))
+        return found
 
     def lookup(self, config_hash: str, x: Iterable[float]) -> dict[str, Any] | None:
         row = self.connection.execute(

@@ -3,6 +3,7 @@ plots and run.json, each written whole (temporary file, then rename)."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -16,10 +17,28 @@ from orchestrator.optimize.spec import OptimizeConfig
 from orchestrator.provenance import git_revision, host, versions
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
+OUTPUT_FILES = ("pareto.csv", "hypervolume.csv", "pareto.png", "hypervolume.png", "run.json")
+
+
+def temporary_name(name: str) -> str:
+    """The hidden file a file of the folder is written to before it is renamed into place."""
+    return f".{name}.tmp"
+
+
+def write_bytes_atomic(path: Path, content: bytes) -> None:
+    """`path` replaced whole by `content`: written to its temporary file (created anew, never
+    through a symbolic link), then renamed over it."""
+    tmp = path.with_name(temporary_name(path.name))
+    if os.path.islink(tmp) or tmp.is_file():
+        os.unlink(tmp)  # left by a killed run (a link is removed, not followed)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+    with os.fdopen(fd, "wb") as stream:
+        stream.write(content)
     os.replace(tmp, path)
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def pareto_frame(config: OptimizeConfig, front: list[dict]) -> pd.DataFrame:
@@ -52,8 +71,7 @@ def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[di
         axes.legend()
     axes.set_title(config.description[:80] or "Pareto front", fontsize=8)
     figure.tight_layout()
-    figure.savefig(out / ".pareto.png.tmp.png", dpi=110)
-    os.replace(out / ".pareto.png.tmp.png", out / "pareto.png")
+    write_bytes_atomic(out / "pareto.png", _png(figure))
 
     figure = Figure(figsize=(6, 3.5))
     axes = figure.subplots()
@@ -63,8 +81,13 @@ def _plot(out: Path, config: OptimizeConfig, records: list[dict], front: list[di
     axes.set_xlabel("generation")
     axes.set_ylabel("hypervolume")
     figure.tight_layout()
-    figure.savefig(out / ".hypervolume.png.tmp.png", dpi=110)
-    os.replace(out / ".hypervolume.png.tmp.png", out / "hypervolume.png")
+    write_bytes_atomic(out / "hypervolume.png", _png(figure))
+
+
+def _png(figure) -> bytes:  # noqa: ANN001
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    return buffer.getvalue()
 
 
 def write_outputs(out: Path, config: OptimizeConfig, records: list[dict], history: list[tuple[int, int, float]],

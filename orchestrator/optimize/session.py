@@ -9,8 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
-from orchestrator.errors import InputError
-from orchestrator.optimize.evaluation_archive import Archive, design_key
+from orchestrator.optimize.evaluation_archive import Archive
 from orchestrator.optimize.front import automatic_reference, feasible_front, hypervolume
 from orchestrator.optimize.outputs import write_outputs
 from orchestrator.optimize.spec import OptimizeConfig
@@ -44,7 +43,6 @@ class Session:
         population = self.algorithm.ask()
         X = population.get("X")
         generation = self.state.generation + 1
-        self._refuse_stray_rows(generation, X)
         records: list[dict | None] = [self.archive.lookup(self.config_hash, x) for x in X]
         todo = [i for i, r in enumerate(records) if r is None]
 
@@ -68,16 +66,6 @@ class Session:
         state.seconds["algorithm"] += (t1 - t0) + (time.perf_counter() - t2)
         state.seconds["total"] = self.seconds_before + time.perf_counter() - self.started
         state.evaluations = len(rows)
-
-    def _refuse_stray_rows(self, generation: int, X: Any) -> None:
-        """InputError (before anything is written) when the archive holds evaluations of this
-        generation that it does not ask for: rows that no run of this problem made."""
-        asked = {design_key(x) for x in X}
-        stray = [key for key in self.archive.keys_of(self.config_hash, generation) if key not in asked]
-        if stray:
-            raise InputError(f"--resume {self.out}: evaluations.sqlite holds {len(stray)} evaluations of generation "
-                             f"{generation} that this optimization does not ask for; the archive was changed "
-                             "(restore it, or start a new folder)")
 
 
 class Termination(Protocol):
