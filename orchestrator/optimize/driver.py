@@ -129,7 +129,7 @@ def _check_history(state: State) -> None:
     """ValueError unless the history is the one cosim writes: one entry per generation 1 .. generation,
     evaluations never fewer than before and the last one the state's count, finite hypervolumes."""
     generations = [g for g, _, _ in state.history]
-    if generations != list(range(1, state.generation + 1)):
+    if len(generations) != state.generation or generations != list(range(1, len(generations) + 1)):
         raise ValueError(f"generation {state.generation} with a history of generations {generations[:5]}"
                          f"{' ...' if len(generations) > 5 else ''}")
     counts = [n for _, n, _ in state.history]
