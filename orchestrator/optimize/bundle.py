@@ -42,6 +42,7 @@ class BaseRun:
     @classmethod
     def load(cls, config: OptimizeConfig) -> "BaseRun":
         loaded = load_config(config.base, config.base_overrides)
+        refuse_changed_vehicle_data(loaded, parse_run_config(loaded).vehicle)  # here, where the files are
         return cls(loaded.data, loaded.origins, str(loaded.path))
 
     def run_config(self, overrides: list[str] | None = None) -> tuple[RunConfig, LoadedConfig]:
@@ -49,9 +50,7 @@ class BaseRun:
         loaded = LoadedConfig(copy.deepcopy(self.data), Path(self.path), dict(self.origins))
         for override in overrides or []:
             apply_override(loaded, override)
-        config = parse_run_config(loaded)
-        refuse_changed_vehicle_data(loaded, config.vehicle)
-        return config, loaded
+        return parse_run_config(loaded), loaded
 
 
 @dataclass
