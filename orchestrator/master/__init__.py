@@ -23,9 +23,10 @@ __all__ = ["RecordBuffers", "RunResult", "Simulator"]
 class Simulator:
     """A loaded system, reusable across runs; close() (or use as a context manager) frees the FMUs."""
 
-    def __init__(self, system: System) -> None:
+    def __init__(self, system: System, where=None) -> None:  # noqa: ANN001 (np.ndarray | None)
+        """`where`: the crash location the FMUs' set-up calls are marked in (see `RecordBuffers.where`)."""
         self.system = system
-        self.loaded = LoadedSystem(system)
+        self.loaded = LoadedSystem(system, where)
         self._native: NativeMaster | None = None
 
     def run(self, parameters: dict[tuple[str, str], object] | None = None, master: str = "native",

@@ -14,6 +14,7 @@ import multiprocessing as mp
 import os
 import signal
 import sys
+import time
 from dataclasses import replace
 from typing import Callable
 
@@ -21,10 +22,12 @@ import numpy as np
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult, Simulator
+from orchestrator.master.result import CLOSING_CALLS, FMU_CALLS, STEPPING
 from orchestrator.stop_signals import STOP_SIGNALS
 from orchestrator.system import System
 
 POLL_SECONDS = 0.2
+STOP_GRACE_SECONDS = 0.5  # after a stop request, the child's time to reach its next progress check
 _PR_SET_PDEATHSIG = 1
 
 
@@ -43,7 +46,8 @@ def _child(system: System, master: str, memory: mmap.mmap, connection) -> None: 
     _end_with_parent()
     stop = [False]  # a stop signal (the terminal's, or the parent's): end the run at the next progress call
     for signum in STOP_SIGNALS:
-        signal.signal(signum, lambda signum, frame: stop.__setitem__(0, True))
+        if signal.getsignal(signum) is not signal.SIG_IGN:  # as the parent: SIGHUP under nohup stays ignored
+            signal.signal(signum, lambda signum, frame: stop.__setitem__(0, True))
 
     def stopping(step: int, total: int) -> bool:
         if os.getppid() != parent:  # the parent is gone: nobody will read the series
@@ -52,7 +56,7 @@ def _child(system: System, master: str, memory: mmap.mmap, connection) -> None: 
 
     try:
         buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
-        with Simulator(system) as simulator:
+        with Simulator(system, where=buffers.where) as simulator:
             result = simulator.run(master=master, progress=stopping, into=buffers)
             if stop[0] and result.status == "cancelled":
                 result.status = "interrupted"
@@ -74,11 +78,13 @@ def run_isolated(system: System, master: str = "native",
                  progress: Callable[[float], None] | None = None,
                  interrupted: Callable[[], bool] = lambda: False,
                  while_running: Callable[[], None] | None = None) -> RunResult:
-    """The run's result; a crash of the child is a failed run (status 'failed', the FMU, the signal
-    and the time in the reason) with the series recorded up to it. `progress(fraction)` is called
-    about five times a second; when `interrupted()` turns true the child is asked to stop (SIGINT); the child ends
-    with the parent.
-    `while_running()` is called once the child has started (work of the parent's that can overlap the run)."""
+    """The run's result; a crash of the child is a failed run (status 'failed', the FMU, the call,
+    the signal and the time in the reason) with the series recorded up to it. `progress(fraction)` is
+    called about five times a second; when `interrupted()` turns true the child is asked to stop
+    (SIGINT) and has STOP_GRACE_SECONDS to do so at its next progress check; a child still inside an
+    FMU call then is killed, and the run is 'interrupted' all the same, with the series so far. The
+    child ends with the parent. `while_running()` is called once the child has started (work of the
+    parent's that can overlap the run)."""
     memory = mmap.mmap(-1, 8 * RecordBuffers.size(system))
     buffers = RecordBuffers.allocate(system, np.frombuffer(memory, dtype=np.float64))
     context = mp.get_context("fork")
@@ -91,24 +97,30 @@ def run_isolated(system: System, master: str = "native",
     experiment = system.config.experiment
     span = experiment.stop - experiment.start
     try:
-        message = _wait(process, receiver, buffers, experiment, span, progress, interrupted)
+        message, stuck = _wait(process, receiver, buffers, experiment, span, progress, interrupted)
     finally:
-        if process.is_alive():  # the parent is leaving (a second Ctrl-C): the child goes too
+        if process.is_alive():  # stuck in an FMU call after a stop request, or the parent is leaving
             process.kill()
         process.join()
     rows = int(np.argmax(np.isnan(buffers.record_time))) if np.isnan(buffers.record_time).any() else \
         len(buffers.record_time)
+    if stuck:
+        return _killed_after_stop(system, buffers, rows)
     if message is None:
         return _crashed(system, buffers, rows, process.exitcode)
     return _received(system, buffers, message)
 
 
 def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  # noqa: ANN001
-          progress: Callable[[float], None] | None, interrupted: Callable[[], bool]) -> tuple | None:
-    """The child's message, or None if it died without one."""
-    asked_to_stop = False
+          progress: Callable[[float], None] | None, interrupted: Callable[[], bool]) -> tuple[tuple | None, bool]:
+    """The child's message (None if it died without one), and whether it was still running
+    STOP_GRACE_SECONDS after it was asked to stop (then the caller kills it)."""
+    stop_asked_at = None
     message = None
     while message is None:
+        if stop_asked_at is not None and time.monotonic() - stop_asked_at > STOP_GRACE_SECONDS \
+                and not receiver.poll(0):
+            return None, process.is_alive()
         if receiver.poll(POLL_SECONDS):
             try:
                 message = receiver.recv()
@@ -116,15 +128,15 @@ def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  #
                 break
         elif not process.is_alive() and not receiver.poll(0):  # else it wrote just before it ended: read on
             break
-        if interrupted() and not asked_to_stop:
+        if interrupted() and stop_asked_at is None:
             try:
                 os.kill(process.pid, signal.SIGINT)
             except ProcessLookupError:  # it has ended already (and is_alive() reaped it): its message is read on
                 pass
-            asked_to_stop = True
+            stop_asked_at = time.monotonic()
         if progress and np.isfinite(buffers.where[1]):
             progress(min(1.0, (buffers.where[1] - experiment.start) / span))
-    return message
+    return message, False
 
 
 def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResult:
@@ -141,21 +153,46 @@ def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResu
     return result
 
 
+def call_under_way(system: System, where: np.ndarray) -> tuple[str, str, float]:
+    """From a crash location (see `RecordBuffers.where`): who was in an FMU call ('COMPONENT (FILE)'),
+    which call and when ('in fmi2DoStep ... at t = 1.5 s', 'during set-up, in fmi2Instantiate at t = 0 s'),
+    and the time (s)."""
+    component, t, call = int(where[0]), float(where[1]), FMU_CALLS[int(where[2])]
+    if not np.isfinite(t):
+        t = system.config.experiment.start
+    if component < 0:
+        return "the run's process", f"outside any FMU call, at t = {t:.6g} s", t
+    who = f"{system.components[component].name} ({system.components[component].fmu.path.name})"
+    if call == FMU_CALLS[STEPPING]:
+        return who, f"in {call} at t = {t:.6g} s", t
+    if call in CLOSING_CALLS:
+        return who, f"in {call} after the run, at t = {t:.6g} s", t
+    return who, f"during set-up, in {call} at t = {t:.6g} s", t
+
+
+def _kept(buffers: RecordBuffers, rows: int) -> str:
+    return f"; the series is kept up to t = {buffers.record_time[rows - 1]:.6g} s" if rows else ""
+
+
+def _partial(system: System, buffers: RecordBuffers, rows: int, status: str, reason: str, t: float) -> RunResult:
+    return RunResult(columns=[s.name for s in system.recorded], time=buffers.record_time[:rows].copy(),
+                     values=buffers.record[:rows, : len(system.recorded)].copy(), status=status,
+                     reason=reason, failure_time=t)
+
+
 def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int | None) -> RunResult:
     code = exit_code or 0
     try:
         how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
     except ValueError:
         how = f"signal {-code}"
-    component, t = int(buffers.where[0]), float(buffers.where[1])
-    if component >= 0:
-        name = system.components[component].name
-        where = (f"{name} ({system.components[component].fmu.path.name}) crashed with {how} in "
-                 f"fmi2SetReal/fmi2DoStep/fmi2GetReal at t = {t:.6g} s")
-    else:
-        where, t = f"an FMU crashed with {how} during set-up (instantiation or initialization)", \
-            system.config.experiment.start
-    kept = f"; the series is kept up to t = {buffers.record_time[rows - 1]:.6g} s" if rows else ""
-    return RunResult(columns=[s.name for s in system.recorded], time=buffers.record_time[:rows].copy(),
-                     values=buffers.record[:rows, : len(system.recorded)].copy(), status="failed",
-                     reason=where + kept, failure_time=t)
+    who, what, t = call_under_way(system, buffers.where)
+    return _partial(system, buffers, rows, "failed", f"{who} crashed with {how} {what}" + _kept(buffers, rows), t)
+
+
+def _killed_after_stop(system: System, buffers: RecordBuffers, rows: int) -> RunResult:
+    """The run of a child that was still inside an FMU call STOP_GRACE_SECONDS after the stop request."""
+    who, what, t = call_under_way(system, buffers.where)
+    return _partial(system, buffers, rows, "interrupted",
+                    f"interrupted at t = {t:.6g} s; {who} had not returned from its FMU call {STOP_GRACE_SECONDS:g} s "
+                    f"after the stop request ({what}), so the run's process was killed", t)

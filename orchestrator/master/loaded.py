@@ -15,6 +15,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.fmu.callbacks import MessageLog
+from orchestrator.master.result import FMU_CALLS, NO_COMPONENT, STEPPING, new_crash_location
 from orchestrator.system import System
 from orchestrator.system.bindings import bound_source, expand_overrides
 
@@ -96,23 +97,30 @@ def drive_inputs(system: System, layout: SignalLayout, buffer: np.ndarray, t: fl
 
 
 class LoadedSystem:
-    """The instantiated FMUs of a system. Use `initialize()` before each run; `close()` at the end."""
+    """The instantiated FMUs of a system. Use `initialize()` before each run; `close()` at the end.
 
-    def __init__(self, system: System) -> None:
+    `where` (see `RecordBuffers.where`): each FMU call outside the stepping loop is marked there
+    before it is made (component, start time, call), so that a parent process can name the FMU and
+    the call if this process dies inside it; after initialization it says STEPPING, for the loop."""
+
+    def __init__(self, system: System, where: np.ndarray | None = None) -> None:
         self.system = system
         self.layout = signal_layout(system)
+        self.where = new_crash_location() if where is None else where
         self.logs: list[MessageLog] = []
         self.slaves: list[FMU2Slave] = []
         try:
-            for component in system.components:
+            for k, component in enumerate(system.components):
                 log = MessageLog()
                 # FMUs hosted by a tool (pythonfmu) log nothing, errors included, unless logging is on
                 needs_tool = bool(component.fmu.description.coSimulation.needsExecutionTool)
                 self.logs.append(log)
                 try:
+                    self._mark(k, "loading its shared library")
                     slave = FMU2Slave(guid=component.fmu.description.guid,
                                       unzipDirectory=str(component.fmu.directory),
                                       modelIdentifier=component.fmu.model_identifier, instanceName=component.name)
+                    self._mark(k, "fmi2Instantiate")
                     slave.instantiate(callbacks=log.callbacks, loggingOn=needs_tool)
                 except Exception as e:  # a library that does not load; fmi2Instantiate returning NULL
                     reason = log.last_error() if log.errors() else f"{type(e).__name__}: {e}"
@@ -126,6 +134,17 @@ class LoadedSystem:
         self.fresh = True  # instantiated and not yet initialized
         self.initializing = False
 
+    def _mark(self, k: int, call: str, keep_time: bool = False) -> None:
+        """Component k is about to make `call` (one of FMU_CALLS), at the start time unless `keep_time`."""
+        self.where[0] = k
+        if not keep_time:
+            self.where[1] = self.system.config.experiment.start
+        self.where[2] = FMU_CALLS.index(call)
+
+    def _mark_stepping(self) -> None:
+        """Set-up is over: the loop marks its components' calls from here on."""
+        self.where[:] = (NO_COMPONENT, self.system.config.experiment.start, STEPPING)
+
     # -- parameters and initialization ------------------------------------------------------
 
     def _set(self, k: int, name: str, value: object) -> None:
@@ -133,6 +152,7 @@ class LoadedSystem:
         variable = component.variable(name)
         slave = self.slaves[k]
         vr = [variable.valueReference]
+        self._mark(k, "fmi2Set* of a parameter")
         try:
             if variable.type == "Real":
                 slave.setReal(vr, [float(value)])
@@ -149,6 +169,7 @@ class LoadedSystem:
                              f"{self.logs[k].last_error()}") from None
 
     def _call(self, k: int, what: str, function, *args):  # noqa: ANN001, ANN202
+        self._mark(k, what)
         try:
             return function(*args)
         except Exception:
@@ -172,9 +193,11 @@ class LoadedSystem:
         self.fresh = False  # from here on the FMUs hold state: the next run must reset them
         self.initializing = True
         try:
-            return self._initialize(parameters)
+            buffer = self._initialize(parameters)
         finally:
             self.initializing = False
+        self._mark_stepping()
+        return buffer
 
     def _initialize(self, parameters: dict[tuple[str, str], object] | None) -> np.ndarray:
         experiment = self.system.config.experiment
@@ -248,11 +271,13 @@ class LoadedSystem:
         return self.logs[k].last_error()
 
     def close(self) -> None:
-        for slave in self.slaves:
+        for k, slave in enumerate(self.slaves):
+            self._mark(k, "fmi2Terminate", keep_time=True)
             try:
                 slave.terminate()
             except Exception:  # an FMU in error state may refuse; it is freed all the same
                 pass
+            self._mark(k, "fmi2FreeInstance", keep_time=True)
             slave.freeInstance()
         self.slaves = []
 

@@ -112,10 +112,28 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
     return ""
 
 
+# The FMU calls `RecordBuffers.where[2]` names (an index into this tuple): what a component was doing
+# when its process died. The masters' loops write only the component and the time: STEPPING.
+FMU_CALLS = ("fmi2SetReal/fmi2DoStep/fmi2GetReal", "loading its shared library", "fmi2Instantiate",
+             "fmi2SetupExperiment", "fmi2Set* of a parameter", "fmi2EnterInitializationMode", "fmi2SetReal",
+             "fmi2GetReal", "fmi2ExitInitializationMode", "fmi2Reset", "fmi2Terminate", "fmi2FreeInstance")
+STEPPING = 0
+CLOSING_CALLS = ("fmi2Terminate", "fmi2FreeInstance")  # after the run; every other call but STEPPING is set-up
+NO_COMPONENT = -1.0
+WHERE_SIZE = 3  # component, time, call
+
+
+def new_crash_location() -> np.ndarray:
+    """A `RecordBuffers.where` of its own: [component, time (s), call], no call under way."""
+    return np.array([NO_COMPONENT, np.nan, STEPPING])
+
+
 @dataclass
 class RecordBuffers:
     """Where the compiled loop records: `record` (rows x signals), `record_time` (rows, NaN until
-    written) and `where` ([component index, time] of the FMU call under way; -1 before the loop)."""
+    written) and `where` ([component index, time in s, call] of the FMU call under way or last begun:
+    the component -1 while none is, the call an index into FMU_CALLS; the loaded system marks its
+    set-up calls there, the masters' loops their steps)."""
 
     record: np.ndarray
     record_time: np.ndarray
@@ -134,15 +152,15 @@ class RecordBuffers:
         rows, columns = cls.shape(system)
         flat = np.empty(cls.size(system)) if memory is None else memory
         buffers = cls(flat[: rows * columns].reshape(rows, columns), flat[rows * columns: rows * columns + rows],
-                      flat[rows * columns + rows: rows * columns + rows + 2])
+                      flat[rows * columns + rows: rows * columns + rows + WHERE_SIZE])
         buffers.record_time[:] = np.nan
-        buffers.where[:] = (-1.0, np.nan)
+        buffers.where[:] = new_crash_location()
         return buffers
 
     @classmethod
     def size(cls, system) -> int:  # noqa: ANN001
         rows, columns = cls.shape(system)
-        return rows * columns + rows + 2
+        return rows * columns + rows + WHERE_SIZE
 
 
 def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[str, str]:

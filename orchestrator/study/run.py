@@ -76,9 +76,9 @@ class ProgressBar:
         if elapsed < PROGRESS_AFTER_SECONDS:
             return False
         fraction = step / total
-        left = elapsed / fraction - elapsed if fraction > 0 else float("nan")
+        left = f"{elapsed / fraction - elapsed:5.0f} s left" if fraction > 0 else "setting up  "
         bar = "#" * int(30 * fraction)
-        self.stream.write(f"\r{self.label} [{bar:<30s}] {100 * fraction:5.1f} %  {left:5.0f} s left ")
+        self.stream.write(f"\r{self.label} [{bar:<30s}] {100 * fraction:5.1f} %  {left} ")
         self.stream.flush()
         self.shown = True
         return False
@@ -174,53 +174,56 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
                      f"{prepared.loaded.origin(('experiment', 'stop'))}: experiment.stop")
     out = out or Path("results") / Path(config_path).stem
     # Ctrl-C from here on sets a flag: the run stops at its next progress check, and the results
-    # (whole, or the series so far) are written before the command says so and exits 130.
-    with InterruptFlag() as interrupt, ResultFolder(out, overwrite=force) as folder:
-        rows, columns = RecordBuffers.shape(prepared.system)
-        folder.require_space(8 * rows * (columns + 1) + 2**20)  # the series uncompressed, plus the small files
-        result, wall = _simulate(prepared, master, interrupt)
-        if result.status == "interrupted":
-            result.reason = f"interrupted ({interrupt.description}) at t = {result.failure_time:.6g} s"
-        frame = result.frame()
-        metrics, metrics_error = _metrics(prepared, result, frame)
-        record = run_record(prepared, result, wall, master)
-        record["metrics_error"] = metrics_error
-        frame.to_parquet(folder.file("timeseries.parquet"), index=False)
-        if prepared.config.record.csv:
-            write_csv(frame, folder.file("timeseries.csv"))
-        folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
-        folder.write_json("run.json", record)
-        if prepared.config.metrics.enabled:
-            folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
-    for line in summary(Path(config_path).stem, result, wall):
-        print(line, file=stream)
-    if prepared.system.torn:
-        torn = ", ".join(f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn)
-        print(f"  direct-feedthrough cycle torn at {torn}: read a step late (experiment.tear chooses where)",
+    # (whole, or the series so far) are written before the command says so and exits 130; one that
+    # comes while the results are written or reported is said the same way.
+    with InterruptFlag() as interrupt:
+        with ResultFolder(out, overwrite=force) as folder:
+            rows, columns = RecordBuffers.shape(prepared.system)
+            folder.require_space(8 * rows * (columns + 1) + 2**20)  # the series uncompressed, plus the small files
+            result, wall = _simulate(prepared, master, interrupt)
+            if result.status == "interrupted":  # "interrupted at t = ... s[; why the FMUs' process was killed]"
+                result.reason = result.reason.replace("interrupted", f"interrupted ({interrupt.description})", 1)
+            frame = result.frame()
+            metrics, metrics_error = _metrics(prepared, result, frame)
+            record = run_record(prepared, result, wall, master)
+            record["metrics_error"] = metrics_error
+            frame.to_parquet(folder.file("timeseries.parquet"), index=False)
+            if prepared.config.record.csv:
+                write_csv(frame, folder.file("timeseries.csv"))
+            folder.write_yaml("config.yaml", prepared.config.model_dump(mode="json", by_alias=True))
+            folder.write_json("run.json", record)
+            if prepared.config.metrics.enabled:
+                folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
+        for line in summary(Path(config_path).stem, result, wall):
+            print(line, file=stream)
+        if prepared.system.torn:
+            torn = ", ".join(f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn)
+            print(f"  direct-feedthrough cycle torn at {torn}: read a step late (experiment.tear chooses where)",
+                  file=stream)
+        for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
+            print(line, file=stream)
+        written = ["timeseries.parquet", "timeseries.csv" if prepared.config.record.csv else None,
+                   "metrics.json" if prepared.config.metrics.enabled else None, "config.yaml", "run.json"]
+        print(f"  written: {folder.published if folder.moved else out}/ ({', '.join(filter(None, written))})",
               file=stream)
-    for line in metric_lines(metrics) if metrics else [f"  metrics {metrics_error}"]:
-        print(line, file=stream)
-    written = ["timeseries.parquet", "timeseries.csv" if prepared.config.record.csv else None,
-               "metrics.json" if prepared.config.metrics.enabled else None, "config.yaml", "run.json"]
-    print(f"  written: {folder.published if folder.moved else out}/ ({', '.join(filter(None, written))})",
-          file=stream)
-    if folder.moved:
-        print(f"error: --out {out} was taken while this run simulated (another run, or files put there); "
-              f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
-        return 1
-    if result.status == "interrupted":
-        print(f"interrupted ({interrupt.description}) at t = {result.failure_time:.6g} s: the series up to "
-              "then is written", file=sys.stderr)
-        return interrupt.exit_code
-    if interrupt.requested:
-        print(f"interrupted ({interrupt.description}) as the run ended: its results are complete and written",
-              file=sys.stderr)
-        return interrupt.exit_code
-    if not result.completed:
-        return 1
-    if result.status == "terminated":  # a series shorter than planned: its metrics may not be computable
-        return 0
-    return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
+        if folder.moved:
+            print(f"error: --out {out} was taken while this run simulated (another run, or files put there); "
+                  f"nothing there was changed and this run's results are in {folder.published}", file=sys.stderr)
+            return 1
+        if result.status == "interrupted":
+            kept = "the series up to then is written" if len(result.time) else \
+                "no step was simulated; config.yaml and run.json are written"
+            print(f"{result.reason}: {kept}", file=sys.stderr)
+            return interrupt.exit_code
+        if interrupt.requested:
+            print(f"interrupted ({interrupt.description}) as the run ended: its results are complete and written",
+                  file=sys.stderr)
+            return interrupt.exit_code
+        if not result.completed:
+            return 1
+        if result.status == "terminated":  # a series shorter than planned: its metrics may not be computable
+            return 0
+        return 0 if metrics is not None or not prepared.config.metrics.enabled else 2
 
 
 def write_csv(frame: pd.DataFrame, path: Path) -> None:
