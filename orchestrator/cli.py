@@ -17,10 +17,11 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import TextIO
 
 from orchestrator import __version__
 from orchestrator.errors import CosimError, InputError
-from orchestrator.stop_signals import describe, end_command_on_stop_signals, raise_interrupted
+from orchestrator.stop_signals import command, describe, end_command_on_stop_signals, raise_interrupted
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -140,7 +141,81 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+class Report:
+    """sys.stdout while a command runs: what it prints for the user. A write that fails (stdout on a
+    full disk, a closed pipe) drops the rest of the report instead of failing the command's work;
+    `error` keeps the first failure, for `main` to say once at the end."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.error: OSError | None = None
+
+    def write(self, text: str) -> int:
+        if self.error is None:
+            try:
+                self.stream.write(text)
+            except OSError as e:
+                self.error = e
+        return len(text)
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self.stream.flush()
+            except OSError as e:
+                self.error = e
+
+    def __getattr__(self, name: str) -> object:  # isatty, encoding, fileno, ...
+        return getattr(self.stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; its exit code. A stop signal that arrives after the command has handled its
+    own (while it says what it did, or returns) still gives one line and 128 + signal, never a
+    traceback; once the code is decided, stop signals are ignored (`command.finished`). A report
+    that could not be written to stdout is said on stderr (`_report_lost`)."""
+    report = Report(sys.stdout)
+    sys.stdout = report
+    try:
+        try:
+            code = _command(argv)
+            command.finished = True  # directly after the call: no bytecode in between runs a signal handler
+        except KeyboardInterrupt as e:
+            command.finished = True
+            code = _interrupted(e)
+        except SystemExit:  # --help, --version, a usage error
+            command.finished = True
+            raise
+        report.flush()
+    finally:
+        sys.stdout = report.stream
+    return _report_lost(report, code)
+
+
+def _report_lost(report: Report, code: int) -> int:
+    """`code`, or 1 (with one line on stderr) if the command succeeded but its report to stdout could
+    not be written: the files it wrote are whole, but what it said about them was lost. A reader
+    that left (`cosim ... | head`) is no failure. Nothing more is written to stdout afterwards."""
+    if report.error is None:
+        return code
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), report.stream.fileno())  # the interpreter's last flush
+    except (OSError, ValueError, AttributeError):  # not a file descriptor (a test's capture)
+        pass
+    if isinstance(report.error, BrokenPipeError):
+        return code
+    print(f"error: stdout: the report of this command could not be written ({report.error.strerror or report.error}); "
+          "this does not affect the files it wrote", file=sys.stderr)
+    return code or 1
+
+
+def _interrupted(e: KeyboardInterrupt) -> int:
+    signum = getattr(e, "signum", signal.SIGINT)
+    print(f"interrupted ({describe(signum)}): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
+    return 128 + signum
+
+
+def _command(argv: list[str] | None) -> int:
     args = parser().parse_args(argv)
     try:
         if getattr(args, "out", None) is not None and not args.out.strip():
@@ -150,9 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM/SIGHUP as `Interrupted`
-        signum = getattr(e, "signum", signal.SIGINT)
-        print(f"interrupted ({describe(signum)}): stopped{'; ' + str(e) if str(e) else ''}", file=sys.stderr)
-        return 128 + signum
+        return _interrupted(e)
     except BrokenPipeError:  # `cosim ... | head`: the reader left; nothing more to print
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
@@ -171,9 +244,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def console_main() -> int:
-    """The `cosim` command: `main`, then Ctrl-C ignored while the interpreter shuts down (the
-    command's work is done and said; a traceback from a library's thread would only confuse).
-    SIGTERM and SIGHUP end it as Ctrl-C does."""
+    """The `cosim` command: `main` with Ctrl-C, SIGTERM and SIGHUP ending it alike; then, while the
+    interpreter shuts down, Ctrl-C is ignored (the command's work is done and said; a traceback
+    from a library's thread would only confuse) and SIGTERM and SIGHUP end the process at once."""
     end_command_on_stop_signals()
     code = main()
     signal.signal(signal.SIGINT, signal.SIG_IGN)

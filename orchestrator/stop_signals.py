@@ -12,6 +12,13 @@ from types import FrameType
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # each asks a run to stop and keep its series
 
 
+def obeyed(signum: int) -> bool:
+    """Whether this process acts on `signum`: Ctrl-C and SIGTERM always (a Ctrl-C typed at the
+    terminal cosim runs in, a batch system's stop), even when the parent started cosim with them
+    ignored (a shell script's `&`); SIGHUP unless it is ignored (`nohup`)."""
+    return signum != signal.SIGHUP or signal.getsignal(signum) is not signal.SIG_IGN
+
+
 def describe(signum: int) -> str:
     """'Ctrl-C' for SIGINT, else the signal's name."""
     return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
@@ -29,15 +36,30 @@ class Interrupted(KeyboardInterrupt):
         return 128 + self.signum
 
 
+class CommandState:
+    """`finished`: the command's work is done and said; a stop signal from then on is ignored. Set it
+    with one attribute store (`command.finished = True`): no Python code runs between the end of
+    the work and the store, so there is no moment in which the handler could still raise."""
+
+    finished = False
+
+
+command = CommandState()
+
+
 def raise_interrupted(signum: int, frame: FrameType | None) -> None:
-    raise Interrupted(signum)
+    if not command.finished:
+        raise Interrupted(signum)
 
 
 def end_command_on_stop_signals() -> None:
-    """SIGTERM and SIGHUP end the command like Ctrl-C: cleanup runs, one line, exit 128 + signal."""
+    """Ctrl-C, SIGTERM and SIGHUP (see `obeyed`) end the command alike (cleanup runs, one line, exit
+    128 + signal) until `command.finished`; then they are ignored."""
+    command.finished = False
     if threading.current_thread() is threading.main_thread():
-        for signum in (signal.SIGTERM, signal.SIGHUP):
-            if signal.getsignal(signum) is signal.SIG_DFL:
+        for signum in STOP_SIGNALS:
+            if obeyed(signum) and signal.getsignal(signum) in (signal.SIG_DFL, signal.SIG_IGN,
+                                                                signal.default_int_handler, None):
                 signal.signal(signum, raise_interrupted)
 
 
@@ -65,7 +87,7 @@ class InterruptFlag:
 
     def __enter__(self) -> "InterruptFlag":
         if threading.current_thread() is threading.main_thread():
-            self._previous = {s: signal.signal(s, self._handle) for s in STOP_SIGNALS}
+            self._previous = {s: signal.signal(s, self._handle) for s in STOP_SIGNALS if obeyed(s)}
         return self
 
     def __exit__(self, *exc: object) -> None:
