@@ -8,6 +8,7 @@ that exceeds the timeout.
 from __future__ import annotations
 
 import multiprocessing as mp
+from multiprocessing import resource_tracker
 import os
 import re
 import signal
@@ -21,6 +22,7 @@ from typing import Any, Callable, TextIO
 import numpy as np
 
 from orchestrator.errors import InputError
+from orchestrator.fmu.archive import remove_orphans
 from orchestrator.optimize.bundle import Bundle, pack
 from orchestrator.optimize.evaluation import evaluate_design, evaluator_of
 from orchestrator.optimize.spec import OptimizeConfig
@@ -105,6 +107,8 @@ class _Worker:
                 pass
 
     def stop(self, kill: bool = False) -> None:
+        """End the worker process (at once if `kill`) and wait for it; `remove_what_workers_left` then
+        removes what a killed one unpacked."""
         if kill:
             self.process.kill()
         else:
@@ -114,6 +118,20 @@ class _Worker:
             self.process.kill()
             self.process.join()
         self.connection.close()
+
+
+def remove_what_workers_left() -> None:
+    """After worker processes ended: the FMUs a killed one had unpacked (their owner locks are free
+    now), and multiprocessing's resource tracker, which would otherwise end only after cosim (a
+    process nobody may reap)."""
+    remove_orphans()
+    tracker = getattr(resource_tracker, "_resource_tracker", None)
+    stop = getattr(tracker, "_stop", None)  # Python 3.11+: closes its pipe and reaps it
+    if stop is not None:
+        try:
+            stop()
+        except Exception:  # noqa: BLE001 (already gone, or never started)
+            pass
 
 
 class LocalExecutor:
@@ -132,6 +150,7 @@ class LocalExecutor:
         except BaseException:  # one refused: stop them all (else they linger, writing to closed pipes)
             for worker in self.workers:
                 worker.stop(kill=True)
+            remove_what_workers_left()
             raise
         self.replaced = 0
 
@@ -145,6 +164,7 @@ class LocalExecutor:
 
     def _replace(self, worker: _Worker, kill: bool) -> _Worker:
         worker.stop(kill=kill)
+        remove_orphans()
         fresh = self._start()
         fresh.wait_ready()
         self.replaced += 1
@@ -202,6 +222,7 @@ class LocalExecutor:
         for worker in self.workers:
             worker.stop(kill=kill)
         self.workers = []
+        remove_what_workers_left()
 
 
 # ---- Dask distributed --------------------------------------------------------------------------
