@@ -125,6 +125,7 @@ def add_written_file(path: Path, name: str) -> None:
         os.replace(tmp, path / MARKER)
 
 
+_TAKEN = (errno.ENOTDIR, errno.ENOTEMPTY, errno.EEXIST, errno.EISDIR)  # a rename onto what someone put there
 _NOT_FILE_ERRORS = (ChildProcessError, ProcessLookupError, ConnectionError, TimeoutError)  # OSErrors of no file
 
 class ResultFolder:
@@ -278,25 +279,43 @@ class ResultFolder:
                                   "nothing was changed there") from None
 
     def _publish(self) -> Path:
-        """Rename the staging folder into place, unless what is there now may not be replaced: then
-        under a free sibling name (NAME-2, NAME-3, ...), which is returned."""
+        """Rename the staging folder into place, unless what is there now may not be replaced (a
+        symbolic link, dangling or not, is never replaced nor followed): then under a free sibling
+        name (NAME-2, NAME-3, ...), which is returned."""
         assert self.staging is not None
         path = self.path
+        if path.is_symlink():
+            return self._publish_aside()
         if not path.exists() or (path.is_dir() and not any(path.iterdir())):
-            os.replace(self.staging, path)
-            return path
+            try:
+                os.replace(self.staging, path)
+                return path
+            except OSError as e:  # taken between the look and the rename
+                if e.errno not in _TAKEN:
+                    raise
+                return self._publish_aside()
         if path.is_dir() and self.overwrite and written_files(path) is not None and not foreign_files(path):
             old = path.with_name(f".{path.name}.old-{os.getpid()}")
             os.replace(path, old)
             os.replace(self.staging, path)
             shutil.rmtree(old, ignore_errors=True)
             return path
+        return self._publish_aside()
+
+    def _publish_aside(self) -> Path:
+        """The staging folder renamed to the first sibling NAME-N that nothing (not even a link) holds."""
+        assert self.staging is not None
         n = 2
-        while path.with_name(f"{path.name}-{n}").exists():
+        while True:
+            aside = self.path.with_name(f"{self.path.name}-{n}")
+            if not os.path.lexists(aside):
+                try:
+                    os.rename(self.staging, aside)
+                    return aside
+                except OSError as e:
+                    if e.errno not in _TAKEN:
+                        raise
             n += 1
-        aside = path.with_name(f"{path.name}-{n}")
-        os.replace(self.staging, aside)
-        return aside
 
     @property
     def moved(self) -> bool:
