@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import signal
 import threading
+from contextlib import contextmanager
 from types import FrameType
+from typing import Iterator
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # each asks a run to stop and keep its series
 
@@ -93,3 +95,23 @@ class InterruptFlag:
     def __exit__(self, *exc: object) -> None:
         for signum, previous in self._previous.items():
             signal.signal(signum, previous)
+
+
+@contextmanager
+def stop_signals_held() -> Iterator[None]:
+    """Stop signals blocked for the duration (the kernel keeps them pending): this process acts on
+    one when the block ends, not in the middle of what it does meanwhile, and a process it starts
+    meanwhile inherits the block (it must unblock them itself: `release_stop_signals`)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def release_stop_signals() -> None:
+    """In a process started under `stop_signals_held`: unblock them (set their handlers first)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)

@@ -14,7 +14,6 @@ import re
 import signal
 import socket
 import sys
-import threading
 import time
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, TextIO
@@ -26,6 +25,7 @@ from orchestrator.fmu.archive import remove_orphans
 from orchestrator.optimize.bundle import Bundle, pack
 from orchestrator.optimize.evaluation import evaluate_design, evaluator_of
 from orchestrator.optimize.spec import OptimizeConfig
+from orchestrator.stop_signals import release_stop_signals, stop_signals_held
 
 OnResult = Callable[[int, dict[str, Any]], None]
 WORKER_START_TIMEOUT = 300.0
@@ -48,8 +48,11 @@ def _describe_exit(code: int | None) -> str:
 # ---- local worker processes --------------------------------------------------------------------
 
 def _worker_main(bundle: Bundle, connection: Connection) -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the workers and says so once
+    # Ctrl-C reaches the whole process group: the parent stops the workers and says so once. The
+    # worker started with the stop signals blocked (a Ctrl-C while it imported stayed pending): now
+    # that SIGINT is ignored they are let through; SIGTERM and SIGHUP end the worker silently.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    release_stop_signals()
     try:
         evaluator = evaluator_of(bundle)
     except Exception as e:  # reported to the parent, which stops with this message
@@ -74,15 +77,11 @@ class _Worker:
         self.connection, child = context.Pipe()
         self.process = context.Process(target=_worker_main, args=(bundle, child), daemon=True,
                                        name=f"cosim-worker-{number}")
-        # started with SIGINT ignored, which the new interpreter inherits: a Ctrl-C while it imports
-        # (before _worker_main runs) must not print its traceback; the parent handles Ctrl-C
-        main_thread = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
-        try:
+        # started with the stop signals held: the new interpreter inherits the block (a Ctrl-C while
+        # it imports must not print its traceback), and one for this process waits until the worker
+        # has its whole problem (a start cut short leaves a worker that cannot unpickle it)
+        with stop_signals_held():
             self.process.start()
-        finally:
-            if main_thread:
-                signal.signal(signal.SIGINT, previous)
         child.close()
         self.task: tuple[int, np.ndarray, float] | None = None  # (index, design, started)
         self.stop_asked = False
