@@ -28,6 +28,7 @@ from orchestrator.system import System
 
 POLL_SECONDS = 0.2
 STOP_GRACE_SECONDS = 0.5  # after a stop request, the child's time to reach its next progress check
+STUCK = ("stuck",)  # what _wait says of a child that did not stop within STOP_GRACE_SECONDS
 _PR_SET_PDEATHSIG = 1
 
 
@@ -97,14 +98,14 @@ def run_isolated(system: System, master: str = "native",
     experiment = system.config.experiment
     span = experiment.stop - experiment.start
     try:
-        message, stuck = _wait(process, receiver, buffers, experiment, span, progress, interrupted)
+        message = _wait(process, receiver, buffers, experiment, span, progress, interrupted)
     finally:
         if process.is_alive():  # stuck in an FMU call after a stop request, or the parent is leaving
             process.kill()
         process.join()
     rows = int(np.argmax(np.isnan(buffers.record_time))) if np.isnan(buffers.record_time).any() else \
         len(buffers.record_time)
-    if stuck:
+    if message is STUCK:
         return _killed_after_stop(system, buffers, rows)
     if message is None:
         return _crashed(system, buffers, rows, process.exitcode)
@@ -112,15 +113,15 @@ def run_isolated(system: System, master: str = "native",
 
 
 def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  # noqa: ANN001
-          progress: Callable[[float], None] | None, interrupted: Callable[[], bool]) -> tuple[tuple | None, bool]:
-    """The child's message (None if it died without one), and whether it was still running
-    STOP_GRACE_SECONDS after it was asked to stop (then the caller kills it)."""
+          progress: Callable[[float], None] | None, interrupted: Callable[[], bool]) -> tuple | None:
+    """The child's message; None if it died without one; STUCK if it was still running
+    STOP_GRACE_SECONDS after it was asked to stop (the caller kills it)."""
     stop_asked_at = None
     message = None
     while message is None:
         if stop_asked_at is not None and time.monotonic() - stop_asked_at > STOP_GRACE_SECONDS \
                 and not receiver.poll(0):
-            return None, process.is_alive()
+            return STUCK if process.is_alive() else None
         if receiver.poll(POLL_SECONDS):
             try:
                 message = receiver.recv()
@@ -136,7 +137,7 @@ def _wait(process, receiver, buffers: RecordBuffers, experiment, span: float,  #
             stop_asked_at = time.monotonic()
         if progress and np.isfinite(buffers.where[1]):
             progress(min(1.0, (buffers.where[1] - experiment.start) / span))
-    return message, False
+    return message
 
 
 def _received(system: System, buffers: RecordBuffers, message: tuple) -> RunResult:
