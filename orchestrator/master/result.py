@@ -137,12 +137,30 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
     return ""
 
 
+# The FMU calls `RecordBuffers.where[2]` names (an index into this tuple): what a component was doing
+# when its process died. The masters' loops write only the component and the time: STEPPING.
+FMU_CALLS = ("fmi2Set*/fmi2DoStep/fmi2Get*", "loading its shared library", "fmi2Instantiate",
+             "fmi2SetupExperiment", "fmi2Set* of a parameter", "fmi2EnterInitializationMode", "fmi2SetReal",
+             "fmi2GetReal", "fmi2ExitInitializationMode", "fmi2Reset", "fmi2Terminate", "fmi2FreeInstance")
+STEPPING = 0
+CLOSING_CALLS = ("fmi2Terminate", "fmi2FreeInstance")  # after the run; every other call but STEPPING is set-up
+NO_COMPONENT = -1.0
+WHERE_SIZE = 3  # component, time, call
+
+
+def new_crash_location() -> np.ndarray:
+    """A `RecordBuffers.where` of its own: [component, time (s), call], no call under way."""
+    return np.array([NO_COMPONENT, np.nan, STEPPING])
+
+
 @dataclass
 class RecordBuffers:
     """Where a master records: `record` (rows x signals, float64: a Real as it is, an Integer,
     Enumeration or Boolean as its exact value, a String as its entry in `strings`), `record_time`
-    (rows, NaN until written), `where` ([component index, time] of the FMU call under way; -1 before
-    the loop) and `strings` (the run's String values)."""
+    (rows, NaN until written), `where` ([component index, time in s, call] of the FMU call under way
+    or last begun: the component -1 while none is, the call an index into FMU_CALLS; the loaded
+    system marks its set-up calls there, the masters' loops their steps) and `strings` (the run's
+    String values)."""
 
     record: np.ndarray
     record_time: np.ndarray
@@ -167,8 +185,9 @@ class RecordBuffers:
     def _parts(cls, system) -> list[tuple[str, type, int]]:  # noqa: ANN001
         rows, columns = cls.shape(system)
         entries, text = cls._string_capacity(system)
-        return [("record", np.float64, rows * columns), ("record_time", np.float64, rows), ("where", np.float64, 2),
-                ("used", np.int64, 2), ("offset", np.int64, entries), ("text", np.uint8, -(-text // 8) * 8)]
+        return [("record", np.float64, rows * columns), ("record_time", np.float64, rows),
+                ("where", np.float64, WHERE_SIZE), ("used", np.int64, 2), ("offset", np.int64, entries),
+                ("text", np.uint8, -(-text // 8) * 8)]
 
     @classmethod
     def size(cls, system) -> int:  # noqa: ANN001
@@ -188,7 +207,7 @@ class RecordBuffers:
         buffers = cls(views["record"].reshape(rows, columns), views["record_time"], views["where"],
                       StringTable(views["used"], views["offset"], views["text"]))
         buffers.record_time[:] = np.nan
-        buffers.where[:] = (-1.0, np.nan)
+        buffers.where[:] = new_crash_location()
         return buffers
 
 

@@ -8,12 +8,12 @@ that exceeds the timeout.
 from __future__ import annotations
 
 import multiprocessing as mp
+from multiprocessing import resource_tracker
 import os
 import re
 import signal
 import socket
 import sys
-import threading
 import time
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, TextIO
@@ -21,9 +21,11 @@ from typing import Any, Callable, TextIO
 import numpy as np
 
 from orchestrator.errors import InputError
+from orchestrator.fmu.archive import remove_orphans
 from orchestrator.optimize.bundle import Bundle, pack
 from orchestrator.optimize.evaluation import evaluate_design, evaluator_of
 from orchestrator.optimize.spec import OptimizeConfig
+from orchestrator.stop_signals import release_stop_signals, stop_signals_held
 
 OnResult = Callable[[int, dict[str, Any]], None]
 WORKER_START_TIMEOUT = 300.0
@@ -46,8 +48,11 @@ def _describe_exit(code: int | None) -> str:
 # ---- local worker processes --------------------------------------------------------------------
 
 def _worker_main(bundle: Bundle, connection: Connection) -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the workers and says so once
+    # Ctrl-C reaches the whole process group: the parent stops the workers and says so once. The
+    # worker started with the stop signals blocked (a Ctrl-C while it imported stayed pending): now
+    # that SIGINT is ignored they are let through; SIGTERM and SIGHUP end the worker silently.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    release_stop_signals()
     try:
         evaluator = evaluator_of(bundle)
     except Exception as e:  # reported to the parent, which stops with this message
@@ -72,15 +77,11 @@ class _Worker:
         self.connection, child = context.Pipe()
         self.process = context.Process(target=_worker_main, args=(bundle, child), daemon=True,
                                        name=f"cosim-worker-{number}")
-        # started with SIGINT ignored, which the new interpreter inherits: a Ctrl-C while it imports
-        # (before _worker_main runs) must not print its traceback; the parent handles Ctrl-C
-        main_thread = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
-        try:
+        # started with the stop signals held: the new interpreter inherits the block (a Ctrl-C while
+        # it imports must not print its traceback), and one for this process waits until the worker
+        # has its whole problem (a start cut short leaves a worker that cannot unpickle it)
+        with stop_signals_held():
             self.process.start()
-        finally:
-            if main_thread:
-                signal.signal(signal.SIGINT, previous)
         child.close()
         self.task: tuple[int, np.ndarray, float] | None = None  # (index, design, started)
         self.stop_asked = False
@@ -112,6 +113,8 @@ class _Worker:
                 pass
 
     def stop(self, kill: bool = False) -> None:
+        """End the worker process (at once if `kill`) and wait for it; `remove_what_workers_left` then
+        removes what a killed one unpacked."""
         if kill:
             self.process.kill()
         else:
@@ -121,6 +124,20 @@ class _Worker:
             self.process.kill()
             self.process.join()
         self.connection.close()
+
+
+def remove_what_workers_left() -> None:
+    """After worker processes ended: the FMUs a killed one had unpacked (their owner locks are free
+    now), and multiprocessing's resource tracker, which would otherwise end only after cosim (a
+    process nobody may reap)."""
+    remove_orphans()
+    tracker = getattr(resource_tracker, "_resource_tracker", None)
+    stop = getattr(tracker, "_stop", None)  # Python 3.11+: closes its pipe and reaps it
+    if stop is not None:
+        try:
+            stop()
+        except Exception:  # noqa: BLE001 (already gone, or never started)
+            pass
 
 
 class LocalExecutor:
@@ -139,6 +156,7 @@ class LocalExecutor:
         except BaseException:  # one refused: stop them all (else they linger, writing to closed pipes)
             for worker in self.workers:
                 worker.stop(kill=True)
+            remove_what_workers_left()
             raise
         self.replaced = 0
 
@@ -152,6 +170,7 @@ class LocalExecutor:
 
     def _replace(self, worker: _Worker, kill: bool) -> _Worker:
         worker.stop(kill=kill)
+        remove_orphans()
         fresh = self._start()
         fresh.wait_ready()
         self.replaced += 1
@@ -209,6 +228,7 @@ class LocalExecutor:
         for worker in self.workers:
             worker.stop(kill=kill)
         self.workers = []
+        remove_what_workers_left()
 
 
 # ---- Dask distributed --------------------------------------------------------------------------
