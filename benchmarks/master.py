@@ -11,7 +11,7 @@ run, are what to read.
 
     python benchmarks/master.py [--stop 75] [--repeat 3] [--skip-slow] [--json]
 
-(d) needs `pip install ecospy` and its runtime library libtbb (Debian: `apt-get install libtbb12`).
+(d) needs ecospy and its runtime library libtbb: the test extra installs both (`pip install -e '.[test]'`).
 fmpy's SSP master cannot set String parameters, so in (c) the road runs in its default mode (an
 ISO 8608 profile instead of the obstacle track); a step costs the road one interpolation either way.
 """
@@ -19,7 +19,9 @@ ISO 8608 profile instead of the obstacle track); a step costs the road one inter
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -65,7 +67,10 @@ def bench_fmpy_ssp(ssp: Path, stop: float) -> tuple[float, int]:
 
 
 def bench_ecospy(ssp: Path, stop: float) -> tuple[float, int] | str:
+    tbb = Path(sys.prefix) / "lib" / "libtbb.so.12"  # ecospy's library needs oneTBB (the test extra's `tbb` wheel)
     try:
+        if tbb.is_file():
+            ctypes.CDLL(str(tbb), mode=ctypes.RTLD_GLOBAL)
         from ecospy import EcosSimulation
     except Exception as e:  # not installed, or its native library is missing
         return f"not available ({type(e).__name__}: {e})"

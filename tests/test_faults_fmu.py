@@ -234,9 +234,10 @@ def test_ctrl_c_stops_validate_of_a_hanging_fmu_within_a_second(sent, code, said
                                cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
     deadline = time.monotonic() + 60
-    while not list(temp.glob("cosim-*-crash_probe-*[!k]")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(1.5)  # the trial run has started and hangs in set-up
+    while time.monotonic() < deadline and not subprocess.run(["pgrep", "-P", str(process.pid)],
+                                                              capture_output=True).stdout.strip():
+        time.sleep(0.05)  # until the trial run's child exists (on a loaded machine, later than the unpacking)
+    time.sleep(1.0)  # it hangs in set-up
     sent_at = time.monotonic()
     os.killpg(process.pid, sent) if target == "group" else os.kill(process.pid, sent)
     out, err = process.communicate(timeout=30)
