@@ -141,7 +141,8 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
 # when its process died. The masters' loops write only the component and the time: STEPPING.
 FMU_CALLS = ("fmi2Set*/fmi2DoStep/fmi2Get*", "loading its shared library", "fmi2Instantiate",
              "fmi2SetupExperiment", "fmi2Set* of a parameter", "fmi2EnterInitializationMode", "fmi2SetReal",
-             "fmi2GetReal", "fmi2ExitInitializationMode", "fmi2Reset", "fmi2Terminate", "fmi2FreeInstance")
+             "fmi2GetReal", "fmi2ExitInitializationMode", "fmi2Reset", "fmi2Terminate", "fmi2FreeInstance",
+             "fmi2GetInteger/fmi2GetBoolean/fmi2GetString", "fmi2SetInteger/fmi2SetBoolean/fmi2SetString")
 STEPPING = 0
 CLOSING_CALLS = ("fmi2Terminate", "fmi2FreeInstance")  # after the run; every other call but STEPPING is set-up
 NO_COMPONENT = -1.0
