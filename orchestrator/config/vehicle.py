@@ -110,6 +110,9 @@ def refuse_changed_vehicle_data(loaded: LoadedConfig, vehicle: dict[str, Any]) -
     message names the parameters that read the entry, which a run can set."""
     if not vehicle:
         return
+    file = str(vehicle_file().resolve())
+    if all(origin == file for key, origin in loaded.origins.items() if key[:1] == ("vehicle",)):
+        return  # every value as the vehicle file wrote it (the file included, nothing over it)
     built_from = load_vehicle()
     for key_path, value in _leaves(vehicle, ()):
         node: Any = built_from
