@@ -388,3 +388,7 @@ def test_unpacked_fmus_are_kept_while_their_owner_lock_is_held_whatever_the_proc
         os.close(holder)  # the owner is gone
     remove_orphans()
     assert not folder.exists() and not lock.exists()
+    alone = lock.with_name(f"cosim-{dead}-road-alone{OWNER_LOCK_SUFFIX}")  # a killed process's lock, no folder
+    alone.write_text("")
+    remove_orphans()
+    assert not alone.exists()

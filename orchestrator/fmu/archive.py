@@ -210,7 +210,11 @@ def remove_orphans() -> None:
     PID namespace sharing this temporary folder (a container) or a reused id changes nothing; a
     folder without a lock file (an older cosim's) goes when no process has its id."""
     for folder in Path(tempfile.gettempdir()).glob(f"{TEMP_PREFIX}*-*"):
-        if folder.name.endswith(OWNER_LOCK_SUFFIX) or folder.is_symlink() or not folder.is_dir():
+        if folder.name.endswith(OWNER_LOCK_SUFFIX):
+            if not folder.with_name(folder.name[: -len(OWNER_LOCK_SUFFIX)]).exists() and _unowned(folder):
+                folder.unlink(missing_ok=True)  # a lock whose folder is gone, left by a killed process
+            continue
+        if folder.is_symlink() or not folder.is_dir():
             continue
         lock = folder.with_name(folder.name + OWNER_LOCK_SUFFIX)
         pid = folder.name[len(TEMP_PREFIX):].split("-", 1)[0]
