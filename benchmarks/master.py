@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from orchestrator.master import Simulator
+from ratio_table import print_per_step  # benchmarks/, the script's own folder
 from orchestrator.paths import configs_dir
 from orchestrator.study.run import prepare
 
@@ -107,12 +108,7 @@ def main() -> None:
         rows["(d) ecospy"] = ecos if isinstance(ecos, str) else ecos[0]
 
     print(f"XT28 passive, test track, h = 1 ms, {args.stop:g} s simulated ({steps} steps)")
-    print(f"{'master':32s} {'us/step':>10s} {'ratio to (a)':>14s}")
-    for name, value in rows.items():
-        if isinstance(value, str):
-            print(f"{name:32s} {value}")
-        else:
-            print(f"{name:32s} {1e6 * value:10.2f} {value / native:13.1f}x")
+    print_per_step(rows, 32)
     print(f"(a) share of loop time outside FMU calls: {100 * share:.1f} %")
     if args.json:
         print(json.dumps({"stop": args.stop, "steps": steps, "orchestration_share": share,

@@ -31,6 +31,7 @@ from pathlib import Path
 import yaml
 
 from orchestrator.master import Simulator
+from ratio_table import print_per_step  # benchmarks/, the script's own folder
 from orchestrator.paths import project_root
 from orchestrator.ssp.package import export_ssp
 from orchestrator.study.run import prepare
@@ -132,12 +133,7 @@ def main() -> None:
                                         "(d) fmpy simulate_ssp": bench_fmpy_ssp(ssp, args.stop)}
         wall, loop = bench_command(config, folder)
     print(f"ramp -> add -> add (OpenModelica FMUs), h = 1 ms, {args.stop:g} s simulated ({steps} steps)")
-    print(f"{'master':28s} {'us/step':>10s} {'ratio to (a)':>14s}")
-    for name, value in rows.items():
-        if isinstance(value, str):
-            print(f"{name:28s} {value}")
-        else:
-            print(f"{name:28s} {1e6 * value:10.2f} {value / native:13.1f}x")
+    print_per_step(rows, 28)
     print(f"(a) share of loop time outside FMU calls: {100 * share:.1f} %")
     in_fmus = native * (1 - share)  # the same FMU binaries do the same calls under every master
     own = {name: value - in_fmus for name, value in rows.items() if not isinstance(value, str)}
