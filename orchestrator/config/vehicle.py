@@ -131,11 +131,8 @@ _MISSING = object()
 
 def _same(built: Any, given: Any) -> bool:
     """Equal values of one kind (1 and 1.0 are the same number; true is not 1)."""
-    if isinstance(built, bool) or isinstance(given, bool):
-        return type(built) is type(given) and built == given
-    if isinstance(built, (int, float)) and isinstance(given, (int, float)):
-        return built == given
-    return type(built) is type(given) and built == given
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (built, given))
+    return built == given and (numbers or type(built) is type(given))
 
 
 def _leaves(node: Any, key_path: tuple[str, ...]) -> list[tuple[tuple[str, ...], Any]]:
