@@ -52,8 +52,8 @@ class StringTable:
 
     def __getitem__(self, entry: int) -> str:
         start = int(self.offset[entry])
-        end = start + int(np.argmax(self.text[start:] == 0))
-        return self.text[start:end].tobytes().decode("utf-8", errors="replace")
+        following = int(self.offset[entry + 1]) if entry + 1 < int(self.used[0]) else int(self.used[1])
+        return self.text[start:following - 1].tobytes().decode("utf-8", errors="replace")  # less its NUL
 
     def values(self) -> list[str]:
         """Every entry, in order."""

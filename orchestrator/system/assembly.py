@@ -258,10 +258,6 @@ def _feedthrough_links(system: list[Component], links: list[Link]) -> list[Link]
     return feedthrough
 
 
-def _link_label(link: Link) -> str:
-    return f"{link.source_name} -> {link.target_name}" + (f" ({link.origin})" if link.origin else "")
-
-
 def _find_cycle(n_components: int, links: list[Link]) -> list[Link] | None:
     """One cycle of `links` (each source before its target), or None when there is none."""
     into: dict[int, list[Link]] = {k: [] for k in range(n_components)}
@@ -322,7 +318,7 @@ def feedthrough_order(system: list[Component], links: list[Link], master: str = 
     first in the configuration; a torn link's target reads the source's value of the previous step."""
     if master == "jacobi":
         return list(range(len(system))), []
-    remaining = [link for link in _feedthrough_links(system, links)]
+    remaining = _feedthrough_links(system, links)
     torn = [link for link in remaining if link.target_name in torn_inputs]
     remaining = [link for link in remaining if link not in torn]
     while (cycle := _find_cycle(len(system), remaining)) is not None:
