@@ -35,10 +35,14 @@ class Component(Strict):
 class Connection(Strict):
     """`from: body.hub_z` `to: tire.hub_z`; or, with one `*` on each side, `from: body.hub_x_*`
     `to: road.hub_x_*`: every output of the source that matches, to the input with the same text in
-    place of the `*` (one connection per wheel, without the tool knowing the wheels)."""
+    place of the `*` (one connection per wheel, without the tool knowing the wheels). A Real
+    connection may convert its value linearly: the input receives `factor * output + offset` (as an
+    SSP LinearTransformation; e.g. km/h to m/s is factor 1/3.6)."""
 
     source: str = Field(alias="from")
     target: str = Field(alias="to")
+    factor: float = Field(1.0, description="the input receives factor * output + offset (Real connections only)")
+    offset: float = Field(0.0, description="in the input's unit")
 
     @field_validator("source", "target")
     @classmethod

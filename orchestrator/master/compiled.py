@@ -51,6 +51,8 @@ class LoopComponent(ctypes.Structure):
         ("input_vr", POINTER(c_uint)),
         ("input_source", POINTER(c_int)),
         ("input_stale", POINTER(c_int)),
+        ("input_factor", POINTER(c_double)),
+        ("input_offset", POINTER(c_double)),
         ("input_values", POINTER(c_double)),
         ("n_outputs", c_int),
         ("output_vr", POINTER(c_uint)),
@@ -250,6 +252,9 @@ class NativeMaster:
             c.input_vr = self._array(component.input_vrs, np.uint32, c_uint)
             c.input_source = self._array(component.input_sources, np.int32, c_int)
             c.input_stale = self._array(component.input_stale, np.int32, c_int)
+            if component.transformed:  # otherwise NULL: the values pass unchanged
+                c.input_factor = self._array(component.input_factor, np.float64, c_double)
+                c.input_offset = self._array(component.input_offset, np.float64, c_double)
             c.input_values = self._array(np.zeros(len(component.input_vrs)), np.float64, c_double)
             c.n_outputs = len(component.output_vrs)
             c.output_vr = self._array(component.output_vrs, np.uint32, c_uint)

@@ -48,10 +48,24 @@ class ComponentLayout:
     input_vrs: list[int] = field(default_factory=list)
     input_sources: list[int] = field(default_factory=list)  # buffer slots
     input_stale: list[int] = field(default_factory=list)  # 1 if the source steps later (GS) or Jacobi
+    input_factor: list[float] = field(default_factory=list)  # each input receives factor * source + offset
+    input_offset: list[float] = field(default_factory=list)
     output_vrs: list[int] = field(default_factory=list)
     output_offset: int = 0
     typed_inputs: dict[str, Ports] = field(default_factory=_ports)  # TYPED -> ports
     typed_outputs: dict[str, Ports] = field(default_factory=_ports)
+
+    @property
+    def transformed(self) -> bool:
+        """Whether any Real input receives other than its source's value."""
+        return any(f != 1.0 for f in self.input_factor) or any(o != 0.0 for o in self.input_offset)
+
+    def input_values(self, source: np.ndarray) -> list[float]:
+        """The Real inputs from the slots of `source` (a buffer), converted as their connections say."""
+        values = [float(source[slot]) for slot in self.input_sources]
+        if self.transformed:
+            values = [f * v + o for v, f, o in zip(values, self.input_factor, self.input_offset)]
+        return values
 
     @property
     def typed(self) -> bool:
@@ -112,6 +126,8 @@ def signal_layout(system: System) -> SignalLayout:
         layout.input_vrs.append(driven.vr)
         layout.input_sources.append(slot_of[driven.name])
         layout.input_stale.append(0)
+        layout.input_factor.append(1.0)
+        layout.input_offset.append(0.0)
     position = {component: rank for rank, component in enumerate(system.order)}
     jacobi = system.config.experiment.master == "jacobi"
     for link in system.links:
@@ -123,6 +139,8 @@ def signal_layout(system: System) -> SignalLayout:
         layout.input_vrs.append(link.target_vr)
         layout.input_sources.append(slot_of[link.source_name])
         layout.input_stale.append(int(jacobi or position[link.source] >= position[link.target]))
+        layout.input_factor.append(link.factor)
+        layout.input_offset.append(link.offset)
     limits = list(system.limits.items())
     return SignalLayout(
         slots=slots,
@@ -325,8 +343,7 @@ class LoadedSystem:
     def _set_inputs(self, k: int, buffer: np.ndarray) -> None:
         layout = self.layout.components[k]
         if layout.input_vrs:
-            self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs,
-                       [float(buffer[s]) for s in layout.input_sources])
+            self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs, layout.input_values(buffer))
         if layout.typed:
             self._call(k, "fmi2SetInteger/fmi2SetBoolean/fmi2SetString", set_typed_inputs, self.slaves[k], layout,
                        buffer, self.strings.__getitem__)

@@ -85,6 +85,8 @@ typedef struct {
     const fmi2ValueReference *input_vr;
     const int *input_source;  /* buffer index feeding each input */
     const int *input_stale;   /* 1: the source has not stepped yet in this step (extrapolate) */
+    const double *input_factor; /* NULL, or each input receives factor * value + offset */
+    const double *input_offset;
     double *input_values;     /* scratch, n_inputs */
     int n_outputs;
     const fmi2ValueReference *output_vr;
@@ -198,6 +200,11 @@ static void gather_inputs(const Stepping *s, LoopComponent *c, const double *sou
             v = v + 0.5 * (v - s->at_previous_step[slot]);
         }
         c->input_values[k] = v;
+    }
+    if (c->input_factor) {
+        for (int k = 0; k < c->n_inputs; k++) {
+            c->input_values[k] = c->input_factor[k] * c->input_values[k] + c->input_offset[k];
+        }
     }
 }
 

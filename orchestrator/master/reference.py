@@ -45,6 +45,8 @@ class SteppingAlgorithm:
             if self.extrapolation and have_history and stale:
                 v = v + 0.5 * (v - float(self.at_previous[slot]))
             values.append(v)
+        if component.transformed:
+            values = [f * v + o for v, f, o in zip(values, component.input_factor, component.input_offset)]
         return values
 
     def _keep_string(self, slot: int, value: str) -> None:

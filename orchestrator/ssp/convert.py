@@ -187,7 +187,8 @@ def description_of(config: RunConfig, system: BuiltSystem, name: str
     for link in system.links:
         start_element, _, start_connector = link.source_name.partition(".")
         end_element, _, end_connector = link.target_name.partition(".")
-        connections.append(Connection(start_element, start_connector, end_element, end_connector))
+        connections.append(Connection(start_element, start_connector, end_element, end_connector,
+                                      link.factor, link.offset))
     binding = ParameterBinding(_system_parameters(components), source=SSV_MEMBER)
     ssd = SystemStructureDescription(
         name, System("system", config.description, components, connections, [binding]),
@@ -316,14 +317,22 @@ def _apply_our_annotation(ours: dict, data: dict[str, Any], package: Package) ->
             del values["seed"]
 
 
+def _connection_data(connection: Connection) -> dict[str, Any]:
+    """One connection as a run configuration writes it."""
+    data: dict[str, Any] = {"from": f"{connection.start_element}.{connection.start_connector}",
+                            "to": f"{connection.end_element}.{connection.end_connector}"}
+    if connection.factor != 1.0 or connection.offset != 0.0:
+        data.update(factor=connection.factor, offset=connection.offset)
+    return data
+
+
 def run_config_data(package: Package) -> dict[str, Any]:
     """The run configuration (plain data, as a YAML file would give it) an SSP describes. Without
     cosim's annotation: every connected output recorded, Gauss–Seidel, the step of the SSD's
     fixed-step master or 1e-3 s, no metrics (a package made elsewhere says nothing of seat signals)."""
     ssd = package.ssd
     parameters = _component_parameters(package)
-    connections = [{"from": f"{c.start_element}.{c.start_connector}", "to": f"{c.end_element}.{c.end_connector}"}
-                   for c in ssd.system.connections]
+    connections = [_connection_data(c) for c in ssd.system.connections]
     default = ssd.default_experiment or DefaultExperiment()
     data: dict[str, Any] = {
         "description": ssd.system.description, "seed": None, "metrics": {"enabled": False},

@@ -102,12 +102,15 @@ class Component:
 
 @dataclass
 class Connection:
-    """An output of one component wired to an input of another, unchanged."""
+    """An output of one component wired to an input of another; a Real one may carry a linear
+    transformation (the input receives factor * output + offset)."""
 
     start_element: str
     start_connector: str
     end_element: str
     end_connector: str
+    factor: float = 1.0
+    offset: float = 0.0
 
 
 @dataclass

@@ -13,6 +13,7 @@ attribute and text.
 
 from __future__ import annotations
 
+import math
 import re
 import zipfile
 from xml.parsers import expat
@@ -387,21 +388,30 @@ def _connections(src: _Source, system: ET.Element, components: list[Component]) 
                                  f"its ssd:Connectors ({_listed(declared[element])})")
             ends.append((element, connector))
         arrow = f"{'.'.join(ends[0])} -> {'.'.join(ends[1])}"
+        factor, offset = 1.0, 0.0
+        transformations = 0
         for child in connection:
             tag = _local_name(child)
             if tag in _CONNECTION_DECORATIONS:
                 continue
-            if tag == "LinearTransformation":
-                if (_attribute_number(src, f"{where}: LinearTransformation", child, "factor", 1.0) != 1.0
-                        or _attribute_number(src, f"{where}: LinearTransformation", child, "offset", 0.0) != 0.0):
-                    raise InputError(f"{src.label}: {where}: {arrow}: linear transformations are not supported")
+            if tag == "LinearTransformation" and not transformations:
+                factor, offset = (_transformation_number(src, f"{where}: {arrow}: LinearTransformation", child, name,
+                                                         default) for name, default in (("factor", 1.0), ("offset", 0.0)))
+                transformations += 1
                 continue
-            raise InputError(f"{src.label}: {where}: {arrow}: <{_prefixed(child)}> is not supported (cosim passes a "
-                             "connection's value unchanged; supported inside ssd:Connection: "
-                             f"{', '.join(_CONNECTION_DECORATIONS)} and a LinearTransformation with factor 1 "
-                             "and offset 0)")
-        connections.append(Connection(*ends[0], *ends[1]))
+            raise InputError(f"{src.label}: {where}: {arrow}: <{_prefixed(child)}> is not supported (supported "
+                             f"inside ssd:Connection: {', '.join(_CONNECTION_DECORATIONS)} and one "
+                             "LinearTransformation of a Real connection; a MapTransformation is not)")
+        connections.append(Connection(*ends[0], *ends[1], factor, offset))
     return connections
+
+
+def _transformation_number(src: _Source, where: str, element: ET.Element, name: str, default: float) -> float:
+    """The factor or offset of a LinearTransformation: a finite number."""
+    value = _attribute_number(src, where, element, name, default)
+    if not math.isfinite(value):
+        raise InputError(f"{src.label}: {where}: {name}=\"{element.get(name)}\" is not a finite number")
+    return value
 
 
 def _listed(names: list[str], most: int = 8) -> str:
@@ -428,8 +438,10 @@ def _prefixed(element: ET.Element) -> str:
 
 
 def _check_units(src: _Source, ssd: SystemStructureDescription) -> None:
-    """Each connector's unit is one the SSD defines, and the two ends of a connection have the same
-    unit (cosim converts nothing; a connection between different units would need it)."""
+    """Each connector's unit is one the SSD defines, and the two ends of a connection measure the
+    same quantity (the same base-unit exponents). A connection between different units of one
+    quantity without a LinearTransformation converts by the units' definitions (km/h to m/s: factor
+    1/3.6); one with a LinearTransformation takes it as the whole conversion."""
     defined = {unit.name: unit for unit in ssd.units}
     units: dict[tuple[str, str], str | None] = {}
     for component in ssd.system.elements:
@@ -443,15 +455,33 @@ def _check_units(src: _Source, ssd: SystemStructureDescription) -> None:
     for k, connection in enumerate(ssd.system.connections):
         start = units.get((connection.start_element, connection.start_connector))
         end = units.get((connection.end_element, connection.end_connector))
-        if start is not None and end is not None and _in_base_units(defined[start]) != _in_base_units(defined[end]):
+        if start is None or end is None or _in_base_units(defined[start]) == _in_base_units(defined[end]):
+            continue
+        if defined[start].exponents != defined[end].exponents:
             raise InputError(
                 f"{src.label}: {src.ssd_name}: Connection {k}: {connection.start_element}.{connection.start_connector} "
-                f"[{start}] -> {connection.end_element}.{connection.end_connector} [{end}]: the units differ; "
-                "unit conversion is not supported (connect connectors of the same unit)")
+                f"[{start}] -> {connection.end_element}.{connection.end_connector} [{end}]: the units measure "
+                "different quantities (their base-unit exponents differ); connect connectors of one quantity")
+        if connection.factor == 1.0 and connection.offset == 0.0:
+            if not _convertible(defined[start], defined[end]):
+                raise InputError(f"{src.label}: {src.ssd_name}: Connection {k}: no conversion from [{start}] to [{end}] "
+                                 "(a BaseUnit factor of 0 or not finite)")
+            connection.factor, connection.offset = _conversion(defined[start], defined[end])
 
 
 def _in_base_units(unit: Unit) -> tuple:
     return tuple(sorted(unit.exponents.items())), unit.factor, unit.offset
+
+
+def _convertible(start: Unit, end: Unit) -> bool:
+    numbers = (start.factor, start.offset, end.factor, end.offset)
+    return end.factor != 0.0 and all(map(math.isfinite, numbers))
+
+
+def _conversion(start: Unit, end: Unit) -> tuple[float, float]:
+    """factor and offset taking a value in unit `start` to unit `end` of the same quantity (SSP and
+    FMI units: value in base units = factor * value + offset)."""
+    return start.factor / end.factor, (start.offset - end.offset) / end.factor
 
 
 def _default_experiment(src: _Source, root: ET.Element) -> DefaultExperiment | None:

@@ -113,9 +113,12 @@ def _system(parent: ET.Element, system: System) -> None:
     if system.connections:  # an empty ssd:Connections is not valid SSP
         connections = ET.SubElement(element, _q(SSD_NS, "Connections"))
         for connection in system.connections:
-            ET.SubElement(connections, _q(SSD_NS, "Connection"), {
+            wire = ET.SubElement(connections, _q(SSD_NS, "Connection"), {
                 "startElement": connection.start_element, "startConnector": connection.start_connector,
                 "endElement": connection.end_element, "endConnector": connection.end_connector})
+            if connection.factor != 1.0 or connection.offset != 0.0:
+                ET.SubElement(wire, _q(SSC_NS, "LinearTransformation"),
+                              {"factor": repr(connection.factor), "offset": repr(connection.offset)})
     _annotations(element, system.annotations)
 
 

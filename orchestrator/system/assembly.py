@@ -43,6 +43,13 @@ class Link:
     target_vr: int
     origin: str = field(default="", compare=False)  # the file and key that wrote the connection, for messages
     kind: str = field(default="Real", compare=False)  # the fmi2 type passed: Real, Integer, Boolean or String
+    factor: float = 1.0  # the input receives factor * output + offset (Real only)
+    offset: float = 0.0
+
+    @property
+    def transformed(self) -> bool:
+        """Whether the value passed is not the output's own."""
+        return self.factor != 1.0 or self.offset != 0.0
 
 
 @dataclass(frozen=True)
@@ -236,13 +243,19 @@ def _links(config: RunConfig, loaded: LoadedConfig, system: list[Component]) -> 
             if not connectable(source_var.type, target_var.type):
                 raise InputError(f"{where}: {source} ({source_var.type}) -> {target} ({target_var.type}): a "
                                  f"{source_var.type} output cannot feed a {target_var.type} input; {CONNECTABLE}")
-            if source_var.unit and target_var.unit and source_var.unit != target_var.unit:  # none declared: any
-                raise InputError(f"{where}: unit mismatch {source} [{source_var.unit}] -> {target} [{target_var.unit}]")
+            transformed = connection.factor != 1.0 or connection.offset != 0.0
+            if transformed and C_TYPE[target_var.type] != "Real":
+                raise InputError(f"{where}: {source} -> {target}: factor and offset convert Real values only; this "
+                                 f"connection passes a {target_var.type}")
+            if source_var.unit and target_var.unit and source_var.unit != target_var.unit and not transformed:
+                raise InputError(f"{where}: unit mismatch {source} [{source_var.unit}] -> {target} [{target_var.unit}] "
+                                 "(give the connection a factor and offset that convert one into the other, e.g. "
+                                 "factor: 0.2777777777777778 for km/h to m/s)")
             if target in fed:
                 raise InputError(f"{where}: {target} is already connected from {fed[target]}; an input takes one connection")
             fed[target] = source
             links.append(Link(s, source, source_var.valueReference, t, target, target_var.valueReference, where,
-                              C_TYPE[target_var.type]))
+                              C_TYPE[target_var.type], connection.factor, connection.offset))
     return links
 
 
