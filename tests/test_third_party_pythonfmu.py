@@ -113,3 +113,27 @@ def test_a_pythonfmu_fmu_missing_a_module_is_refused_naming_it(cranes, tmp_path)
     assert "HarmonicOscillator6D (HarmonicOscillator6D.fmu): fmi2Instantiate refused" in done.stderr
     assert "No module named 'examples'" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "out").exists()
+
+
+def _two(tmp_path: Path, first: Path, second: Path) -> Path:
+    path = tmp_path / "two.yaml"
+    path.write_text(f"components:\n  a: {{fmu: {first}}}\n  b: {{fmu: {second}}}\n"
+                    "experiment: {start: 0.0, stop: 0.1, step: 0.01}\nmetrics: {enabled: false}\n")
+    return path
+
+
+def test_two_pythonfmu_fmus_with_clashing_modules_are_refused_in_one_system(cranes, tmp_path):
+    done = cosim("run", str(_two(tmp_path, cranes / "MobileCrane.fmu", cranes / "MobileCraneStraight.fmu")),
+                 "--out", str(tmp_path / "out"))
+    assert done.returncode == 2
+    assert ("components a (MobileCrane.fmu) and b (MobileCraneStraight.fmu) carry different versions of the "
+            "Python module 'component_model'") in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_two_instances_of_one_pythonfmu_fmu_run_side_by_side(cranes, tmp_path):
+    done = cosim("run", str(_two(tmp_path, cranes / "MobileCrane.fmu", cranes / "MobileCrane.fmu")),
+                 "--out", str(tmp_path / "out"))
+    assert done.returncode == 0, done.stderr
+    frame = pd.read_parquet(tmp_path / "out" / "timeseries.parquet")
+    assert (frame["a.boom.end[2]"] == frame["b.boom.end[2]"]).all() and frame["a.boom.end[2]"].iloc[-1] == pytest.approx(3.0)

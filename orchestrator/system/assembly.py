@@ -15,6 +15,7 @@ from orchestrator.config.schema import Connection, RunConfig
 from orchestrator.errors import InputError, did_you_mean, shown
 from orchestrator.fmu.archive import UnpackedFmu, unpack
 from orchestrator.fmu.model_table import allowed_in
+from orchestrator.fmu.python_modules import python_modules
 from orchestrator.system.bindings import Key, bound_values, read_bindings
 from orchestrator.system.driven_inputs import DrivenInput, driven_inputs
 
@@ -429,11 +430,27 @@ def _check_tear(config: RunConfig, loaded: LoadedConfig, links: list[Link]) -> N
                              "whose connection Gauss-Seidel reads a step late")
 
 
+def _refuse_clashing_python_modules(components: list[Component]) -> None:
+    """InputError if two FMU files that pythonfmu hosts carry different versions of one Python
+    module: one process imports a module once, so the second FMU would run the first's code."""
+    first: dict[str, tuple[Component, str]] = {}
+    for component in components:
+        for module, digest in python_modules(component.fmu).items():
+            owner, owner_digest = first.setdefault(module, (component, digest))
+            if owner_digest != digest and owner.fmu.path != component.fmu.path:
+                raise InputError(
+                    f"components {owner.name} ({owner.fmu.path.name}) and {component.name} "
+                    f"({component.fmu.path.name}) carry different versions of the Python module '{module}'; "
+                    "pythonfmu imports a module once per process, so one of them would run the other's code. "
+                    "Run them in separate systems, or rebuild one FMU with the other's version of the module")
+
+
 def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
     """Read the input file, unpack the FMUs, check parameters, connections, driven inputs and recorded
     signals, derive the order."""
     inputs = read_input_file(Path(config.inputs.file), _origin(loaded, "inputs", "file")) if config.inputs else None
     components = _components(config, loaded)
+    _refuse_clashing_python_modules(components)
     bindings = _bind(config, loaded, components)
     links = _links(config, loaded, components)
     _check_tear(config, loaded, links)
