@@ -12,8 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fmpy import simulate_fmu
+
 from orchestrator.cli import main
-from tests.fixture_paths import FIXTURE_CONFIGS
+from tests.fixture_paths import FIXTURE_CONFIGS, FIXTURE_FMUS
 
 PROBE = str(FIXTURE_CONFIGS / "end_probe.yaml")  # probe: end_probe.fmu, h = 0.01 s, ends at 0.25 s
 
@@ -102,3 +104,51 @@ def test_a_configuration_with_an_input_file_is_not_exported_as_an_ssp_without_it
     assert main(["export-ssp", PROBE, str(tmp_path / "x.ssp"), "--set", f"inputs.file={tmp_path / 'drive.csv'}"]) == 2
     assert "inputs.file: an input file cannot be carried in an SSP" in capsys.readouterr().err
     assert not (tmp_path / "x.ssp").exists()
+
+
+TYPED_TABLE = "time,p.n_in,p.m_in,p.flag_in,p.x_in\n0,4,2,0,0.5\n0.25,-7,3,1,1.5\n0.5,9,1,0,-1\n"
+
+
+def _typed_probe(tmp_path, master: str) -> pd.DataFrame:
+    """One type_probe driven by TYPED_TABLE through its Integer, Enumeration, Boolean and Real inputs."""
+    (tmp_path / "typed.csv").write_text(TYPED_TABLE)
+    config = tmp_path / "typed.yaml"
+    config.write_text(f"components:\n  p: {{fmu: {FIXTURE_FMUS / 'type_probe.fmu'}}}\ninputs: {{file: typed.csv}}\n"
+                      "record: {signals: [p.n_echo, p.m_echo, p.flag_echo, p.x_echo]}\n"
+                      "experiment: {start: 0.0, stop: 1.0, step: 0.05}\nmetrics: {enabled: false}\n")
+    assert main(["run", str(config), "--out", str(tmp_path / master), "--master", master]) == 0
+    return pd.read_parquet(tmp_path / master / "timeseries.parquet")
+
+
+@pytest.mark.parametrize("master", ["native", "reference"])
+def test_an_input_file_drives_integer_enumeration_and_boolean_inputs_held_as_fmpy_does(fmus, tmp_path, master):
+    """fmpy.simulate_fmu with the same table as `input=` (it holds every non-Real input, and
+    interpolates the continuous Real one) gives the same echoes, bit for bit."""
+    ours = _typed_probe(tmp_path, master)
+    assert ours["p.n_echo"].dtype == np.int32 and ours["p.flag_echo"].dtype == bool
+    signals = np.array([(0, 4, 2, 0, 0.5), (0.25, -7, 3, 1, 1.5), (0.5, 9, 1, 0, -1.0)],
+                       dtype=[("time", float), ("n_in", float), ("m_in", float), ("flag_in", float), ("x_in", float)])
+    theirs = simulate_fmu(str(FIXTURE_FMUS / "type_probe.fmu"), stop_time=1.0, step_size=0.05, output_interval=0.05,
+                          input=signals, output=["n_echo", "m_echo", "flag_echo", "x_echo"])
+    assert len(ours) == len(theirs) == 21
+    for name in ("n_echo", "m_echo", "flag_echo", "x_echo"):
+        assert ours[f"p.{name}"].tolist() == theirs[name].tolist(), name
+    assert ours["p.n_echo"].tolist()[:7] == [4] * 6 + [-7]  # held: the sample at 0.25 s reaches the step from 0.25
+
+
+@pytest.mark.parametrize("column, value, expected", [
+    ("p.n_in", "2.5", "2.5 at t = 0.25 s; expected whole numbers within fmi2Integer's range (an Integer input)"),
+    ("p.n_in", "3e9", "3000000000.0 at t = 0.25 s; expected whole numbers within fmi2Integer's range"),
+    ("p.m_in", "1.5", "expected whole numbers within fmi2Integer's range (an Enumeration input)"),
+    ("p.flag_in", "2", "2.0 at t = 0.25 s; expected 0 or 1 (a Boolean input)"),
+    ("p.label_in", "1", "p.label_in is a String input; an input file (numbers) drives Real, Integer, Enumeration"),
+])
+def test_an_input_file_value_a_typed_input_cannot_take_is_bad_input(fmus, tmp_path, capsys, column, value, expected):
+    (tmp_path / "bad.csv").write_text(f"time,{column}\n0,1\n0.25,{value}\n")
+    config = tmp_path / "bad.yaml"
+    config.write_text(f"components:\n  p: {{fmu: {FIXTURE_FMUS / 'type_probe.fmu'}}}\ninputs: {{file: bad.csv}}\n"
+                      "experiment: {start: 0.0, stop: 1.0, step: 0.05}\nmetrics: {enabled: false}\n")
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
+    error = capsys.readouterr().err
+    assert f"bad.csv: column '{column}'" in error and expected in error and "Traceback" not in error
+    assert not (tmp_path / "out").exists()

@@ -25,6 +25,7 @@ from orchestrator.system.bindings import bound_source, expand_overrides
 
 # The fmi2 C types beyond fmi2Real, each exchanged with its own fmi2Set/fmi2Get (an Enumeration is an fmi2Integer).
 TYPED = ("Integer", "Boolean", "String")
+TYPED_SET = "fmi2SetInteger/fmi2SetBoolean/fmi2SetString"  # its name in FMU_CALLS
 
 
 @dataclass
@@ -123,6 +124,10 @@ def signal_layout(system: System) -> SignalLayout:
     slot_of = {name: k for k, name in enumerate(slots)}
     for driven in system.driven:  # always the value at the step's start: nothing to extrapolate
         layout = layouts[driven.component]
+        if driven.kind != "Real":
+            layout.typed_inputs[driven.kind].vrs.append(driven.vr)
+            layout.typed_inputs[driven.kind].slots.append(slot_of[driven.name])
+            continue
         layout.input_vrs.append(driven.vr)
         layout.input_sources.append(slot_of[driven.name])
         layout.input_stale.append(0)
@@ -322,8 +327,13 @@ class LoadedSystem:
         fmpy sets its `input=` before fmi2ExitInitializationMode)."""
         drive_inputs(self.system, self.layout, buffer, t)
         for driven, slot in zip(self.system.driven, self.layout.driven_slots):
-            k = driven.component
-            self._call(k, "fmi2SetReal", self.slaves[k].setReal, [driven.vr], [float(buffer[slot])])
+            k, value = driven.component, float(buffer[slot])
+            if driven.kind == "Integer":
+                self._call(k, TYPED_SET, self.slaves[k].setInteger, [driven.vr], [int(value)])
+            elif driven.kind == "Boolean":
+                self._call(k, TYPED_SET, self.slaves[k].setBoolean, [driven.vr], [value != 0.0])
+            else:
+                self._call(k, "fmi2SetReal", self.slaves[k].setReal, [driven.vr], [value])
 
     def _read_outputs(self, buffer: np.ndarray) -> None:
         for k in range(len(self.slaves)):
@@ -345,7 +355,7 @@ class LoadedSystem:
         if layout.input_vrs:
             self._call(k, "fmi2SetReal", self.slaves[k].setReal, layout.input_vrs, layout.input_values(buffer))
         if layout.typed:
-            self._call(k, "fmi2SetInteger/fmi2SetBoolean/fmi2SetString", set_typed_inputs, self.slaves[k], layout,
+            self._call(k, TYPED_SET, set_typed_inputs, self.slaves[k], layout,
                        buffer, self.strings.__getitem__)
 
     def _settle(self, buffer: np.ndarray) -> None:

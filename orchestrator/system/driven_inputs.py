@@ -2,12 +2,16 @@
 a component's input, checked before any FMU is instantiated.
 
 A Real input of continuous variability is interpolated linearly between the file's samples, any
-other (a discrete or tunable Real) held from sample to sample: fmpy's convention for `input=`.
+other (a discrete or tunable Real, an Integer, Enumeration or Boolean) held from sample to sample:
+fmpy's convention for `input=`. An Integer or Enumeration column holds whole numbers, a Boolean
+column 0 and 1; a String input cannot be driven from a table of numbers.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 from orchestrator.config.input_file import InputTable
 from orchestrator.errors import InputError, did_you_mean
@@ -22,6 +26,27 @@ class DrivenInput:
     vr: int
     column: int  # in InputTable.values
     linear: bool  # interpolated linearly (else held)
+    kind: str = "Real"  # the fmi2 type set: Real, Integer (also for an Enumeration) or Boolean
+
+
+_KIND = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
+_INT32 = (-2**31, 2**31 - 1)
+
+
+def _check_values(table: InputTable, column: int, variable_type: str, label: str) -> None:
+    """InputError unless the column's values are ones the input's type can take."""
+    values = table.values[:, column]
+    if variable_type == "Boolean":
+        bad = ~np.isin(values, (0.0, 1.0))
+        expected = "0 or 1 (a Boolean input)"
+    elif variable_type in ("Integer", "Enumeration"):
+        bad = (values != np.round(values)) | (values < _INT32[0]) | (values > _INT32[1])
+        expected = f"whole numbers within fmi2Integer's range (an {variable_type} input)"
+    else:
+        return
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise InputError(f"{label}: {float(values[row])!r} at t = {table.time[row]:.6g} s; expected {expected}")
 
 
 def driven_inputs(table: InputTable, components: list, connected: set[str], where: str) -> list[DrivenInput]:  # noqa: ANN001
@@ -44,10 +69,13 @@ def driven_inputs(table: InputTable, components: list, connected: set[str], wher
                 f"has no input '{variable_name}'"
             raise InputError(f"{label}: {component_name} ({component.fmu.path.name}) {what}"
                              f"{did_you_mean(variable_name, inputs)}; its inputs: {', '.join(inputs) or 'none'}")
-        if variable.type != "Real":
-            raise InputError(f"{label}: {name} is a {variable.type} input; an input file drives Real inputs")
+        if variable.type not in _KIND:
+            raise InputError(f"{label}: {name} is a {variable.type} input; an input file (numbers) drives Real, "
+                             "Integer, Enumeration and Boolean inputs")
         if name in connected:
             raise InputError(f"{label}: {name} is fed by a connection too; an input takes one source")
+        _check_values(table, column, variable.type, label)
+        kind = _KIND[variable.type]
         driven.append(DrivenInput(index[component_name], name, variable.valueReference, column,
-                                  variable.variability == "continuous"))
+                                  kind == "Real" and variable.variability == "continuous", kind))
     return driven
