@@ -118,6 +118,51 @@ def test_an_algebraic_loop_is_torn_and_settled(third_party, tmp_path):
     assert jacobi["a.y"].iloc[-1] == pytest.approx(4 / 3 * ramp[-1], abs=1e-12)
 
 
+def test_an_algebraic_loop_is_solved_at_every_communication_point_by_iteration(third_party, tmp_path):
+    """`experiment.algebraic_loops: iterate`: after each step a and b exchange their values (set
+    inputs, get outputs) until they change by less than loop_tolerance: a.y = 4/3 of the ramp at every
+    row, where the torn loop lags (above). Both masters compute the same bits."""
+    config = _adders(third_party, offset=1.0)
+    config["experiment"].update(algebraic_loops="iterate", loop_tolerance=1e-12, init_tolerance=1e-12)
+    series = [run(tmp_path, f"iterated-{algorithm}", config, f"experiment.master={algorithm}")
+              for algorithm in ("gauss-seidel", "jacobi")]
+    path = tmp_path / "iterated-gauss-seidel.yaml"  # the same file, stepped by the reference master
+    assert main(["run", str(path), "--out", str(tmp_path / "by-reference"), "--master", "reference"]) == 0
+    by_reference = pd.read_parquet(tmp_path / "by-reference" / "timeseries.parquet")
+    assert (by_reference.values == series[0].values).all()
+    for frame in series:
+        ramp = frame["ramp.out"].to_numpy()
+        np.testing.assert_allclose(frame["a.y"].to_numpy(), 4 / 3 * ramp, rtol=1e-11, atol=0)
+        np.testing.assert_allclose(frame["b.y"].to_numpy(), 2 / 3 * ramp, rtol=1e-11, atol=0)
+        assert ramp[100] > ramp[0]  # the ramp rises in the first second: a lagging loop would show
+
+
+def test_an_algebraic_loop_that_does_not_converge_fails_the_run_naming_it(third_party, tmp_path, capsys):
+    """Loop gain 2.5 x 0.5 = 1.25: the exchange diverges. Without the initial settling (which would
+    refuse it first), the first step's iteration fails: exit 1, the loop and the time named, the
+    initial row kept."""
+    config = _adders(third_party, offset=1.0)
+    config["components"]["a"]["parameters"]["add.k1"] = 2.5
+    config["experiment"].update(algebraic_loops="iterate", init_iterations=0, loop_iterations=30)
+    path = tmp_path / "diverging.yaml"
+    path.write_text(yaml.safe_dump({"metrics": {"enabled": False}, **config}, sort_keys=False))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 1
+    error = capsys.readouterr().out
+    assert ("the algebraic loop of a, b did not converge in the step from t = 0 s: a.y still changed after "
+            "experiment.loop_iterations exchanges") in error
+    assert len(pd.read_parquet(tmp_path / "out" / "timeseries.parquet")) == 1
+
+
+def test_a_system_without_algebraic_loops_iterates_nothing(fmus):
+    """The XT28's cycles (body -> tire -> body) pass through states: none is an algebraic loop."""
+    from orchestrator.config.schema import read_run_config
+    from orchestrator.system import build_system
+
+    config, loaded = read_run_config(Path(__file__).parents[1] / "configs" / "runs" / "passive_track.yaml",
+                                     ["experiment.algebraic_loops=iterate"])
+    assert build_system(config, loaded).loop_members == []
+
+
 def _renamed(fmu: Path, folder: Path, names: dict[str, str]) -> Path:
     """A copy of `fmu` whose model description calls variables by other names (the binary knows
     only value references, so it runs unchanged)."""

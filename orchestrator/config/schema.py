@@ -70,6 +70,11 @@ class Experiment(Strict):
     tear: list[str] = Field(default_factory=list, description="Gauss-Seidel: connected inputs (COMPONENT.VARIABLE) "
                             "that read the previous step's value, tearing direct-feedthrough cycles "
                             "(a cycle left is torn automatically)")
+    algebraic_loops: Literal["tear", "iterate"] = Field(
+        "tear", description="direct-feedthrough cycles: 'tear' reads the torn links a step late; 'iterate' also "
+        "solves each cycle at every communication point by fixed-point exchange of its Real values")
+    loop_iterations: int = Field(100, ge=1, description="iterate: exchanges at most per communication point")
+    loop_tolerance: float = Field(1e-10, gt=0.0, description="iterate: relative change at which a cycle has converged")
     limits: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="signal -> [low, high]: the run fails when a signal leaves its range")
 

@@ -22,7 +22,7 @@ from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
 from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
-LAYOUT_VERSION = 4  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
+LAYOUT_VERSION = 5  # LAYOUT_VERSION of native_loop.c: the structs below mirror its structs
 ProgressCallback = ctypes.CFUNCTYPE(c_int, c_long, c_long)
 
 
@@ -102,6 +102,11 @@ class Stepping(ctypes.Structure):
         ("at_previous_step", POINTER(c_double)),
         ("inputs", POINTER(InputTable)),
         ("strings", POINTER(StringTable)),
+        ("n_loop_members", c_int),
+        ("loop_members", POINTER(c_int)),
+        ("loop_iterations", c_int),
+        ("loop_tolerance", c_double),
+        ("loop_scratch", POINTER(c_double)),
     ]
 
 
@@ -262,6 +267,9 @@ class NativeMaster:
             if component.typed:
                 self._typed(c, slave, component)
         self.order = self._array(loaded.system.order, np.int32, c_int)
+        self.loop_members = self._array(loaded.system.loop_members, np.int32, c_int)
+        self.loop_scratch = self._array(np.zeros(max([len(c.output_vrs) for c in layout.components], default=1)),
+                                        np.float64, c_double)
         self.record_index = self._array(layout.record_slots, np.int32, c_int)
         self.limit_index = self._array(layout.limit_slots, np.int32, c_int)
         self.limit_low = self._array(layout.limit_low, np.float64, c_double)
@@ -333,6 +341,9 @@ class NativeMaster:
         s.buffer = _pointer(buffer, c_double)
         s.at_step_start = _pointer(scratch[0], c_double)
         s.at_previous_step = _pointer(scratch[1], c_double)
+        s.n_loop_members = len(system.loop_members)
+        s.loop_members, s.loop_scratch = self.loop_members, self.loop_scratch
+        s.loop_iterations, s.loop_tolerance = experiment.loop_iterations, experiment.loop_tolerance
         run.crash_location.where = _pointer(into.where, c_double)
         run.call_timer.every = TIMED_EVERY
         run.call_timer.step_seconds = _pointer(self.step_seconds, c_double)

@@ -24,7 +24,7 @@
 
 #define EXPORT __attribute__((visibility("default")))
 
-#define LAYOUT_VERSION 4
+#define LAYOUT_VERSION 5
 
 /* Why a run ended early; the Python IntEnum `Failure` (result.py) is checked against these names. */
 typedef enum {
@@ -35,11 +35,13 @@ typedef enum {
     FAILURE_CANCELLED,  /* the progress callback asked to stop */
     FAILURE_TERMINATED, /* an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true */
     FAILURE_STRINGS_FULL, /* a String output's new value found no room in the string table */
+    FAILURE_LOOP_UNCONVERGED, /* an algebraic loop did not converge within loop_iterations */
     FAILURE_KINDS
 } Failure;
 
 static const char *const FAILURE_NAMES[FAILURE_KINDS] = {"NONE", "FMU_ERROR", "NOT_FINITE", "LIMIT_LEFT",
-                                                         "CANCELLED", "TERMINATED", "STRINGS_FULL"};
+                                                         "CANCELLED", "TERMINATED", "STRINGS_FULL",
+                                                         "LOOP_UNCONVERGED"};
 
 /* ---- what the stepping algorithm works on -------------------------------------------------------- */
 
@@ -118,6 +120,11 @@ typedef struct {
     double *at_previous_step; /* buffer at the start of the previous step */
     InputTable *inputs;       /* set by cosim_loop_run */
     StringTable *strings;     /* set by cosim_loop_run */
+    int n_loop_members;       /* components of algebraic loops, iterated after each step (0: none) */
+    const int *loop_members;  /* their indices, in stepping order */
+    int loop_iterations;      /* exchanges at most per communication point */
+    double loop_tolerance;    /* relative change at which the loops have converged */
+    double *loop_scratch;     /* one component's outputs before an exchange */
 } Stepping;
 
 /* How a run ended; the observers that end a run write `failure` and `failed_signal`. */
@@ -296,6 +303,48 @@ static int call_component(const Stepping *s, const Hooks *hooks, int index, doub
     return status;
 }
 
+/* After a step: exchange the Real values of the algebraic loops' components (set inputs, get outputs,
+ * no step) until no output changes by more than loop_tolerance relative to max(|value|, 1). 0, with the
+ * failure in `outcome`, when a call fails or the loops do not converge. */
+static int solve_loops(const Stepping *s, const Hooks *hooks, double t, Outcome *outcome) {
+    int worst_slot = -1;
+    for (int iteration = 0; iteration < s->loop_iterations; iteration++) {
+        double worst = 0.0;
+        worst_slot = -1;
+        for (int m = 0; m < s->n_loop_members; m++) {
+            int index = s->loop_members[m];
+            LoopComponent *c = &s->components[index];
+            double *out = s->buffer + c->output_offset;
+            int status = fmi2OK;
+            NOTIFY(hooks, call_begins, index, t);
+            gather_inputs(s, c, s->buffer, 0);
+            if (c->n_inputs > 0) status = c->set_real(c->component, c->input_vr, (size_t)c->n_inputs, c->input_values);
+            if (status < fmi2Discard && c->n_outputs > 0) {
+                memcpy(s->loop_scratch, out, (size_t)c->n_outputs * sizeof(double));
+                status = c->get_real(c->component, c->output_vr, (size_t)c->n_outputs, out);
+            }
+            NOTIFY(hooks, call_ends, index);
+            if (status >= fmi2Discard) {
+                outcome->failure = FAILURE_FMU_ERROR;
+                outcome->failed_component = index;
+                outcome->fmi_status = status;
+                return 0;
+            }
+            for (int j = 0; j < c->n_outputs; j++) {
+                double change = fabs(out[j] - s->loop_scratch[j]) / fmax(fabs(out[j]), 1.0);
+                if (change > worst) {
+                    worst = change;
+                    worst_slot = c->output_offset + j;
+                }
+            }
+        }
+        if (!(worst > s->loop_tolerance)) return 1; /* a NaN is left to the finiteness check */
+    }
+    outcome->failure = FAILURE_LOOP_UNCONVERGED;
+    outcome->failed_signal = worst_slot;
+    return 0;
+}
+
 static int close_to(double a, double b) { return fabs(a - b) <= 1e-9 * fmax(fabs(a), fabs(b)); } /* math.isclose */
 
 static void drive_inputs(InputTable *d, double *buffer, double t) {
@@ -361,7 +410,7 @@ static int algorithm_step(const Stepping *s, const Hooks *hooks, long step, doub
             return 0;
         }
     }
-    return 1;
+    return s->n_loop_members == 0 || solve_loops(s, hooks, t, outcome);
 }
 
 /* ---- the execution: the clock, the algorithm and the observers ----------------------------------- */

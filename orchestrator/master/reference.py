@@ -102,7 +102,42 @@ class SteppingAlgorithm:
                 outcome.failed_component = k
                 outcome.fmi_status = e.status if isinstance(e, FMICallException) else FMI2_ERROR
                 return False
-        return True
+        return not self.loaded.system.loop_members or self._solve_loops(t, outcome)
+
+    def _solve_loops(self, t: float, outcome: Outcome) -> bool:
+        """Exchange the Real values of the algebraic loops' components (set inputs, get outputs, no
+        step) until no output changes by more than the relative tolerance (`solve_loops` in
+        native_loop.c); False, with the failure in `outcome`, if a call fails or they do not converge."""
+        experiment = self.loaded.system.config.experiment
+        worst_slot = -1
+        for _ in range(experiment.loop_iterations):
+            worst, worst_slot = 0.0, -1
+            for k in self.loaded.system.loop_members:
+                component, slave = self.loaded.layout.components[k], self.loaded.slaves[k]
+                for hook in self.hooks.call_begins:
+                    hook(k, t)
+                try:
+                    if component.input_vrs:
+                        slave.setReal(component.input_vrs, component.input_values(self.buffer))
+                    if component.output_vrs:
+                        span = slice(component.output_offset, component.output_offset + len(component.output_vrs))
+                        before = self.buffer[span].copy()
+                        self.buffer[span] = slave.getReal(component.output_vrs)
+                        change = np.abs(self.buffer[span] - before) / np.maximum(np.abs(self.buffer[span]), 1.0)
+                        j = int(np.argmax(change))
+                        if change[j] > worst:
+                            worst, worst_slot = float(change[j]), component.output_offset + j
+                except Exception as e:  # fmpy raises on fmi2Discard and worse
+                    outcome.failure, outcome.failed_component = Failure.FMU_ERROR, k
+                    outcome.fmi_status = e.status if isinstance(e, FMICallException) else FMI2_ERROR
+                    return False
+                finally:
+                    for hook in self.hooks.call_ends:
+                        hook(k)
+            if not worst > experiment.loop_tolerance:  # a NaN is left to the finiteness check
+                return True
+        outcome.failure, outcome.failed_signal = Failure.LOOP_UNCONVERGED, worst_slot
+        return False
 
     def _ended_simulation(self, k: int) -> bool:
         """Whether component k, having answered fmi2Discard, ended the simulation (fmi2Terminated;

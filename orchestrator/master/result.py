@@ -98,6 +98,7 @@ class Failure(IntEnum):
     CANCELLED = 4  # the progress callback asked to stop
     TERMINATED = 5  # an FMU ended the simulation: fmi2Discard from fmi2DoStep, fmi2Terminated true
     STRINGS_FULL = 6  # a String output's new value found no room in the run's string table
+    LOOP_UNCONVERGED = 7  # an algebraic loop did not converge within experiment.loop_iterations
 
 
 FMI2_DISCARD, FMI2_ERROR = 2, 3  # fmi2Status values
@@ -134,6 +135,10 @@ def failure_reason(kind: Failure, component: str | None, signal: str | None, tim
                 f"{BYTES_PER_ENTRY} bytes per String output and step; record fewer String signals or shorten the run)")
     if kind == Failure.TERMINATED:
         return f"{component} ended the simulation at t = {time:.6g} s (fmi2Terminated)"
+    if kind == Failure.LOOP_UNCONVERGED:
+        return (f"the algebraic loop of {detail} did not converge in the step from t = {time:.6g} s: {signal} "
+                "still changed after experiment.loop_iterations exchanges (raise it or experiment.loop_tolerance, "
+                "or tear the loop: experiment.algebraic_loops: tear)")
     return ""
 
 
@@ -223,8 +228,10 @@ def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[
         component = loaded.system.components[outcome.failed_component].name
     if outcome.failure == Failure.FMU_ERROR:
         detail = loaded.last_error(outcome.failed_component)
-    elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT, Failure.STRINGS_FULL):
+    elif outcome.failure in (Failure.NOT_FINITE, Failure.LIMIT_LEFT, Failure.STRINGS_FULL, Failure.LOOP_UNCONVERGED):
         signal = layout.slots[outcome.failed_signal]
+    if outcome.failure == Failure.LOOP_UNCONVERGED:
+        detail = ", ".join(loaded.system.components[k].name for k in loaded.system.loop_members)
     if outcome.failure == Failure.LIMIT_LEFT:
         k = layout.limit_slots.index(outcome.failed_signal)
         detail = f"[{layout.limit_low[k]:g}, {layout.limit_high[k]:g}] (value {buffer[outcome.failed_signal]:.6g})"

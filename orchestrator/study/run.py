@@ -117,6 +117,7 @@ def run_record(prepared: PreparedRun, result: RunResult, wall_seconds: float, ma
         "host": host(),
         "fmus": {c.name: str(c.fmu.path) for c in prepared.system.components},
         "torn_connections": [f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn],
+        "iterated_loop_components": [prepared.system.components[k].name for k in prepared.system.loop_members],
     }
 
 
@@ -197,7 +198,10 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
                 folder.write_json("metrics.json", metrics if metrics is not None else {"error": metrics_error})
         for line in summary(Path(config_path).stem, result, wall):
             print(line, file=stream)
-        if prepared.system.torn:
+        if prepared.system.loop_members:
+            members = ", ".join(prepared.system.components[k].name for k in prepared.system.loop_members)
+            print(f"  algebraic loop of {members} solved at each communication point by iteration", file=stream)
+        elif prepared.system.torn:
             torn = ", ".join(f"{link.source_name} -> {link.target_name}" for link in prepared.system.torn)
             print(f"  direct-feedthrough cycle torn at {torn}: read a step late (experiment.tear chooses where)",
                   file=stream)

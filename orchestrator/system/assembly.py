@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+
 from orchestrator.config.input_file import InputTable, read_input_file
 from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.schema import Connection, RunConfig
@@ -85,6 +86,7 @@ class System:
     torn: list[Link] = field(default_factory=list)  # Gauss–Seidel links read a step late (feedthrough cycles)
     inputs: InputTable | None = None  # the input file's samples
     driven: list[DrivenInput] = field(default_factory=list)  # the inputs its columns drive
+    loop_members: list[int] = field(default_factory=list)  # iterated at each communication point, in order
 
     def index(self, name: str) -> int:
         return [c.name for c in self.components].index(name)
@@ -322,6 +324,24 @@ def _topological(n_components: int, links: list[Link]) -> list[int]:
     return order
 
 
+def loop_members(n_components: int, links: list[Link], order: list[int]) -> list[int]:
+    """The components of direct-feedthrough cycles (algebraic loops), in `order`: the strongly
+    connected components of the feedthrough graph with more than one member or a link to itself."""
+    if not links:
+        return []
+    import numpy as np  # here: scipy.sparse costs a run that does not iterate 0.5 s of start-up
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = csr_matrix((np.ones(len(links)), ([link.source for link in links], [link.target for link in links])),
+                       shape=(n_components, n_components))
+    _, label = connected_components(graph, directed=True, connection="strong")
+    sizes = np.bincount(label, minlength=n_components)
+    cyclic = {k for k in range(n_components) if sizes[label[k]] > 1}
+    cyclic |= {link.source for link in links if link.source == link.target}
+    return [k for k in order if k in cyclic]
+
+
 def feedthrough_order(system: list[Component], links: list[Link], master: str = "gauss-seidel",
                       torn_inputs: tuple[str, ...] = ()) -> tuple[list[int], list[Link]]:
     """The stepping order and the torn links. Jacobi reads every input at the step's start: the
@@ -457,7 +477,9 @@ def build_system(config: RunConfig, loaded: LoadedConfig) -> System:
     driven = driven_inputs(inputs, components, {link.target_name for link in links},
                            _origin(loaded, "inputs", "file")) if inputs else []
     order, torn = feedthrough_order(components, links, config.experiment.master, tuple(config.experiment.tear))
+    iterated = loop_members(len(components), _feedthrough_links(components, links), order) \
+        if config.experiment.algebraic_loops == "iterate" else []
     recorded = _recorded(config, loaded, components)
     _check_record_fits(config, loaded, len(recorded))
     return System(components, links, order, recorded, config, dict(config.experiment.limits), bindings, torn,
-                  inputs, driven)
+                  inputs, driven, iterated)
