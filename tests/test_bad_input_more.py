@@ -140,7 +140,7 @@ def test_validate_leaves_no_unpacked_folder(fmus, tmp_path):  # noqa: ANN001
     (lambda t: t.replace('<ssc:Real unit="kg" />', '<ssc:Real unit="furlong" />', 1),
      ['unit "furlong"', "not defined in ssd:Units"]),
     (lambda t: re.sub(r'(<ssd:Connector name="hub_x_fl" kind="input">\s*<ssc:Real unit=")m(")', r"\1s\2", t, count=1),
-     ["units differ", "unit conversion is not supported"]),
+     ["body.hub_x_fl [m] -> road.hub_x_fl [s]", "the units measure different quantities"]),
     (lambda t: t.replace('"format": 1,', '"format": 1, "stepz": 3,', 1), ["annotation", "unknown key 'stepz'"]),
     (lambda t: t.replace('"format": 1,', '"format": 1, "seeed": 3,', 1), ["unknown key 'seeed'", "did you mean 'seed'"]),
     (lambda t: t.replace('"format": 1', '"format": 2', 1), ["format 2 is not supported", "format 1"]),
