@@ -18,7 +18,7 @@ import numpy as np
 from orchestrator.errors import BuildError
 from orchestrator.fmu.c_helpers import load_helper
 from orchestrator.master.loaded import TYPED, LoadedSystem, steps_of
-from orchestrator.master.result import Failure, RecordBuffers, RunResult, ending
+from orchestrator.master.result import Failure, RecordBuffers, RunResult, finish, recorded_result
 from orchestrator.master.result import Outcome as RunOutcome
 
 SOURCE = Path(__file__).with_name("native_loop.c")
@@ -364,25 +364,14 @@ class NativeMaster:
         return self._result(run, into, buffer)
 
     def _result(self, run: LoopRun, into: RecordBuffers, buffer: np.ndarray) -> RunResult:
-        system, layout = self.loaded.system, self.loaded.layout
+        system = self.loaded.system
         names = [c.name for c in system.components]
         n_rows = run.recorder.rows_written
         c = run.outcome
         outcome = RunOutcome(steps_done=c.steps_done, failure=Failure(c.failure), failed_component=c.failed_component,
                              fmi_status=c.fmi_status, failed_signal=c.failed_signal, failure_time=c.failure_time)
-        result = RunResult(
-            columns=[s.name for s in system.recorded],
-            time=into.record_time[:n_rows].copy(),
-            values=into.record[:n_rows, : len(layout.record_slots)].copy(),
-            steps=outcome.steps_done,
-            loop_seconds=c.loop_seconds,
-            timed_loop_seconds=run.call_timer.timed_loop_seconds,
-            step_seconds=dict(zip(names, self.step_seconds.tolist())),
-            call_seconds=dict(zip(names, self.call_seconds.tolist())),
-            types=[s.type for s in system.recorded],
-            strings=into.strings.values(),
-        )
-        result.status, result.reason = ending(outcome, self.loaded, buffer)
-        if outcome.failure:
-            result.failure_time = outcome.failure_time
-        return result
+        result = recorded_result(system, into, n_rows, steps=outcome.steps_done, loop_seconds=c.loop_seconds,
+                                 timed_loop_seconds=run.call_timer.timed_loop_seconds,
+                                 step_seconds=dict(zip(names, self.step_seconds.tolist())),
+                                 call_seconds=dict(zip(names, self.call_seconds.tolist())))
+        return finish(result, outcome, self.loaded, buffer)

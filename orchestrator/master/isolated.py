@@ -23,7 +23,7 @@ import numpy as np
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult, Simulator
-from orchestrator.master.result import CLOSING_CALLS, FMU_CALLS, STEPPING
+from orchestrator.master.result import CLOSING_CALLS, FMU_CALLS, STEPPING, recorded_result
 from orchestrator.stop_signals import STOP_SIGNALS
 from orchestrator.system import System
 
@@ -190,10 +190,7 @@ def _kept(buffers: RecordBuffers, rows: int) -> str:
 
 
 def _partial(system: System, buffers: RecordBuffers, rows: int, status: str, reason: str, t: float) -> RunResult:
-    return RunResult(columns=[s.name for s in system.recorded], time=buffers.record_time[:rows].copy(),
-                     values=buffers.record[:rows, : len(system.recorded)].copy(), status=status,
-                     reason=reason, failure_time=t, types=[s.type for s in system.recorded],
-                     strings=buffers.strings.values())
+    return recorded_result(system, buffers, rows, status=status, reason=reason, failure_time=t)
 
 
 def _crashed(system: System, buffers: RecordBuffers, rows: int, exit_code: int | None) -> RunResult:

@@ -16,7 +16,7 @@ from fmpy.fmi2 import fmi2Discard, fmi2Terminated
 from orchestrator.master.loaded import LoadedSystem, drive_inputs, get_typed_outputs, set_typed_inputs, steps_of
 from orchestrator.master.observers import (CallTimer, CrashLocation, Hooks, LimitChecker, NanProbe, Observer,
                                            Progress, Recorder)
-from orchestrator.master.result import FMI2_ERROR, Failure, Outcome, RecordBuffers, RunResult, ending
+from orchestrator.master.result import FMI2_ERROR, Failure, Outcome, RecordBuffers, RunResult, finish, recorded_result
 from orchestrator.master.strings import StringTable, StringTableFull
 
 # The reference times every step: sampling saves nothing where each call costs microseconds.
@@ -196,13 +196,8 @@ def run_reference(loaded: LoadedSystem, buffer: np.ndarray, progress: Callable[[
     loop_seconds = clock.perf_counter() - loop_start
     names = [c.name for c in system.components]
     rows = recorder.rows_written
-    result = RunResult(columns=[s.name for s in system.recorded], time=into.record_time[:rows].copy(),
-                       values=into.record[:rows, : len(layout.record_slots)].copy(), steps=outcome.steps_done,
-                       loop_seconds=loop_seconds, timed_loop_seconds=timer.timed_loop_seconds,
-                       step_seconds=dict(zip(names, timer.step_seconds)),
-                       call_seconds=dict(zip(names, timer.call_seconds)), types=[s.type for s in system.recorded],
-                       strings=into.strings.values())
-    result.status, result.reason = ending(outcome, loaded, buffer)
-    if outcome.failure:
-        result.failure_time = outcome.failure_time
-    return result
+    result = recorded_result(system, into, rows, steps=outcome.steps_done, loop_seconds=loop_seconds,
+                             timed_loop_seconds=timer.timed_loop_seconds,
+                             step_seconds=dict(zip(names, timer.step_seconds)),
+                             call_seconds=dict(zip(names, timer.call_seconds)))
+    return finish(result, outcome, loaded, buffer)

@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
     from orchestrator.master.loaded import LoadedSystem
+    from orchestrator.system import System
 
 
 @dataclass
@@ -237,3 +238,23 @@ def ending(outcome: Outcome, loaded: LoadedSystem, buffer: np.ndarray) -> tuple[
         detail = f"[{layout.limit_low[k]:g}, {layout.limit_high[k]:g}] (value {buffer[outcome.failed_signal]:.6g})"
     status = {Failure.CANCELLED: "cancelled", Failure.TERMINATED: "terminated"}.get(outcome.failure, "failed")
     return status, failure_reason(outcome.failure, component, signal, outcome.failure_time, detail, outcome.fmi_status)
+
+
+def recorded_result(system: "System", buffers: RecordBuffers | None, rows: int, **fields) -> RunResult:
+    """A RunResult of the first `rows` rows `buffers` recorded for `system` (none: no rows), with
+    `fields` (status, timings, ...)."""
+    columns = [s.name for s in system.recorded]
+    if buffers is None:
+        return RunResult(columns=columns, time=np.empty(0), values=np.empty((0, len(columns))),
+                         types=[s.type for s in system.recorded], **fields)
+    return RunResult(columns=columns, time=buffers.record_time[:rows].copy(),
+                     values=buffers.record[:rows, : len(columns)].copy(), types=[s.type for s in system.recorded],
+                     strings=buffers.strings.values(), **fields)
+
+
+def finish(result: RunResult, outcome: Outcome, loaded: "LoadedSystem", buffer: np.ndarray) -> RunResult:
+    """`result` with the status, reason and failure time of a run that ended with `outcome`."""
+    result.status, result.reason = ending(outcome, loaded, buffer)
+    if outcome.failure:
+        result.failure_time = outcome.failure_time
+    return result

@@ -25,6 +25,7 @@ from orchestrator.config.loader import load_config
 from orchestrator.config.schema import RunConfig, parse_run_config, read_run_config
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master import RecordBuffers, RunResult
+from orchestrator.master.result import recorded_result
 from orchestrator.master.isolated import run_isolated
 from orchestrator.metrics.run_metrics import check_before_run, evaluate, metric_lines
 from orchestrator.metrics.run_metrics import preload as preload_metrics
@@ -251,10 +252,8 @@ def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> t
                               interrupted=lambda: interrupt.requested,
                               while_running=lambda: _import_in_background(prepared.config.metrics.enabled, importing))
     except SimulationError as e:  # failed before the first step: no time series to keep
-        result = RunResult(columns=[s.name for s in prepared.system.recorded], time=np.empty(0),
-                           values=np.empty((0, len(prepared.system.recorded))), status="failed",
-                           reason=str(e), failure_time=prepared.config.experiment.start,
-                           types=[s.type for s in prepared.system.recorded])
+        result = recorded_result(prepared.system, None, 0, status="failed", reason=str(e),
+                                 failure_time=prepared.config.experiment.start)
     for thread in importing:
         thread.join()
     if bar:
