@@ -188,3 +188,14 @@ def test_the_string_series_survives_a_crash_of_the_run(fmus, tmp_path, capsys):
     assert frame["time"].iloc[-1] == pytest.approx(0.5) and len(frame) == 6
     assert frame["b.label_echo"].tolist() == expected("gauss-seidel")["b.label_echo"][:6]
     assert frame["a.count"].dtype == np.int32 and frame["a.flag"].tolist() == expected("gauss-seidel")["a.flag"][:6]
+
+
+def test_the_string_table_is_sized_for_the_slots_the_layout_gives_strings(fmus):
+    """RecordBuffers sizes the table from System.string_outputs() without building the layout."""
+    from orchestrator.master.loaded import signal_layout
+
+    config, loaded = read_run_config(CONFIG)
+    system = build_system(config, loaded)
+    layout = signal_layout(system)
+    assert {layout.slots[slot] for slot in layout.string_slots} == system.string_outputs() == {
+        "a.label", "b.label", "a.label_echo", "b.label_echo"}

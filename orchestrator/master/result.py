@@ -183,10 +183,10 @@ class RecordBuffers:
 
     @staticmethod
     def _string_capacity(system) -> tuple[int, int]:  # noqa: ANN001
-        from orchestrator.master.loaded import signal_layout, steps_of
+        from orchestrator.master.loaded import steps_of
 
         n_steps, _ = steps_of(system.config.experiment)
-        return StringTable.capacity(len(signal_layout(system).string_slots), n_steps)
+        return StringTable.capacity(len(system.string_outputs()), n_steps)
 
     @classmethod
     def _parts(cls, system) -> list[tuple[str, type, int]]:  # noqa: ANN001

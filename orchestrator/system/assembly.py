@@ -91,6 +91,11 @@ class System:
     def index(self, name: str) -> int:
         return [c.name for c in self.components].index(name)
 
+    def string_outputs(self) -> set[str]:
+        """The String outputs the run exchanges or records (each has a slot in the signal buffer)."""
+        return {link.source_name for link in self.links if link.kind == "String"} | \
+            {signal.name for signal in self.recorded if signal.type == "String"}
+
 
 def _origin(loaded: LoadedConfig, *keys: str) -> str:
     return loaded.where(tuple(keys))
