@@ -324,3 +324,20 @@ def test_bad_input_exit_codes(tmp_path: Path) -> None:
     (tmp_path / "not.ssp").write_bytes(b"not a zip")
     assert main(["run", str(tmp_path / "not.ssp"), "--out", str(tmp_path / "out")]) == 2
     assert not (tmp_path / "x.ssp").exists() and not (tmp_path / "out").exists()
+
+
+def test_every_experiment_and_record_setting_travels_in_the_package(fmus, tmp_path: Path) -> None:  # noqa: ANN001
+    """What SSP 1.0 has no place for (tearing, loop iteration, record.csv, ...) rides in cosim's
+    annotation: the package's run configuration equals the YAML file's, setting by setting."""
+    from tests.fixture_paths import FIXTURE_CONFIGS
+
+    overrides = ["experiment.tear=[b.n_in]", "experiment.algebraic_loops=iterate", "experiment.loop_iterations=7",
+                 "experiment.loop_tolerance=1e-6", "experiment.init_tolerance=1e-9", "record.csv=true",
+                 "record.decimation=2", "experiment.limits={a.x: [-1, 9]}"]
+    config = FIXTURE_CONFIGS / "type_probe.yaml"
+    ssp = tmp_path / "settings.ssp"
+    assert main(["export-ssp", str(config), str(ssp), *[a for o in overrides for a in ("--set", o)]]) == 0
+    yaml_config, _ = read_run_config(str(config), overrides)
+    ssp_config, _ = read_ssp(ssp)
+    assert ssp_config.experiment == yaml_config.experiment and ssp_config.record == yaml_config.record
+    assert ssp_config.experiment.tear == ["b.n_in"] and ssp_config.record.csv

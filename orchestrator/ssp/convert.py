@@ -6,8 +6,8 @@ expanded), a system-level binding of every parameter as COMPONENT.VARIABLE in
 resources/parameters.ssv (the parameter set fmpy's simulate_ssp takes), and a default experiment
 with two annotations: the Open Simulation Platform's fixed-step algorithm (the step, as libcosim
 reads it) and "org.forestry-cosim.experiment", which carries, as JSON, what SSP 1.0 has no place for
-(step, master, extrapolation, initialization, cross_check, limits, record, metrics, the
-description and the run's `seed`).
+(every `experiment` setting but start and stop, which the default experiment holds, every `record`
+setting, the metrics, the description and the run's `seed`).
 
 Importing, an SSD becomes the plain data a YAML run config gives, so `--set` and every later check
 work on it as on a YAML file.
@@ -21,7 +21,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from orchestrator.config.schema import RunConfig
+from orchestrator.config.schema import Experiment, RunConfig
 from orchestrator.errors import InputError, did_you_mean
 from orchestrator.ssp.model import (
     COSIM_ANNOTATION_TYPE, COSIM_NS, OSP_ANNOTATION_TYPE, OSP_NS, Annotation, Component, Connection, Connector,
@@ -156,13 +156,8 @@ def _experiment_annotation(config: RunConfig, system: BuiltSystem) -> Annotation
         "description": config.description,
         "seed": config.seed,
         "seeded_components": seeded,
-        "experiment": {
-            "step": experiment.step, "master": experiment.master, "extrapolation": experiment.extrapolation,
-            "init_iterations": experiment.init_iterations, "init_tolerance": experiment.init_tolerance,
-            "cross_check": experiment.cross_check,
-            "limits": {k: [float(lo), float(hi)] for k, (lo, hi) in experiment.limits.items()},
-        },
-        "record": {"signals": list(config.record.signals), "decimation": config.record.decimation},
+        "experiment": experiment.model_dump(mode="json", exclude={"start", "stop"}),  # the DefaultExperiment's
+        "record": config.record.model_dump(mode="json"),
         "metrics": config.metrics.model_dump(mode="json"),
     }
     content = ET.Element(f"{{{COSIM_NS}}}Experiment")
@@ -298,7 +293,7 @@ def _our_annotation(package: Package) -> dict | None:
 def _apply_our_annotation(ours: dict, data: dict[str, Any], package: Package) -> None:
     """Overlay cosim's annotation on the run config an SSD alone gives."""
     data["metrics"] = ours.get("metrics", data["metrics"])
-    unknown = set(ours.get("experiment", {})) - set(data["experiment"])
+    unknown = set(ours.get("experiment", {})) - set(Experiment.model_fields)
     if unknown:
         raise InputError(f"{package.path}: annotation {ANNOTATION_TYPE}: unknown experiment key(s) {sorted(unknown)}")
     step, described = ours.get("experiment", {}).get("step"), package.ssd.master_step_size
