@@ -59,7 +59,7 @@ def _resource_files(folder: Path) -> list[Path]:
 def _input_hash(table: ModelTable, files: list[Path], compiler: str) -> str:
     digest = hashlib.sha256()
     generator_sources = [Path(codegen.__file__), Path(model_table.__file__), Path(__file__)]
-    for path in [table.folder / "model.yaml", vehicle_file(), *files, *generator_sources,
+    for path in [*table.table_files, vehicle_file(), *files, *generator_sources,
                  *_resource_files(table.folder)]:
         digest.update(str(path.name).encode())
         digest.update(path.read_bytes())

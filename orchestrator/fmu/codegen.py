@@ -208,6 +208,8 @@ def model_vars_header(table: ModelTable) -> str:
         f"#define MODEL_HAS_ME {1 if table.model_exchange else 0}",
         f"#define MODEL_HAS_ON_DEMAND {1 if any(v.on_demand for v in table.variables) else 0}",
     ]
+    if table.variables_from:  # the model whose variable rows this one takes (model.yaml's variables_from)
+        out.append(f"#define MODEL_VARIABLES_FROM {_c_string(table.variables_from)}")
     for type_name in _PREFIX:
         out.append(f"#define {_COUNT[type_name]} {len(table.of_type(type_name))}")
     out.append(f"#define N_STATES {len(table.states)}")

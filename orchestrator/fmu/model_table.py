@@ -81,6 +81,17 @@ class TableRow(BaseModel):
         return v
 
 
+class VariablesFrom(BaseModel):
+    """`variables_from:` of a table that takes another FMU's rows as its own (a second model of the
+    same interface): the rows of `table` whose causality is one of `causalities`, in that table's
+    order; this table's `variables` then add rows, or change keys of a taken row of the same name."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    table: str  # a model folder, relative to this table's folder
+    causalities: list[str]
+
+
 class ModelSpec(BaseModel):
     """The whole table file."""
 
@@ -91,6 +102,7 @@ class ModelSpec(BaseModel):
     version: str = "0.1.0"
     model_exchange: bool = False
     sources: list[str]
+    variables_from: VariablesFrom | None = None
     variables: list[TableRow]
 
 
@@ -134,6 +146,8 @@ class ModelTable:
     sources: list[str]
     folder: Path
     variables: list[TableVariable] = field(default_factory=list)
+    variables_from: str | None = None  # the model whose rows this table takes (`VariablesFrom`)
+    table_files: list[Path] = field(default_factory=list)  # model.yaml, and the one it takes rows from
 
     def of_type(self, type_name: str) -> list[TableVariable]:
         return [v for v in self.variables if v.type == type_name]
@@ -252,10 +266,48 @@ def _derivative_unit(unit: str) -> str:
     return unit[:-2] + "/s2" if unit.endswith("/s") else unit + "/s"
 
 
+def _taken_rows(path: Path, folder: Path, raw: dict[str, Any]) -> tuple[str, Path, list[Any]]:
+    """The model name, table file and raw rows that `raw`'s `variables_from:` takes."""
+    taken = validated(VariablesFrom, raw["variables_from"], f"{path}: variables_from")
+    for causality in taken.causalities:
+        _check_choice(path, "variables_from", "causality", causality, CAUSALITIES)
+    source = (folder / taken.table).resolve() / "model.yaml"
+    source_raw = read_yaml_mapping(source, "model table (named by variables_from)")
+    if "variables_from" in source_raw:
+        raise InputError(f"{path}: variables_from: {source} takes its rows from another table itself; "
+                         f"name the table that declares them")
+    rows = source_raw.get("variables")
+    if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+        raise InputError(f"{source}: variables: expected a list of rows")
+    return (str(source_raw.get("name", source.parent.name)), source,
+            [dict(r) for r in rows if r.get("causality") in taken.causalities])
+
+
+def _merged_rows(path: Path, taken: list[dict[str, Any]], own: Any) -> list[Any]:
+    """`taken` rows, each updated by this table's row of the same name; then the other own rows."""
+    if not isinstance(own, list):
+        return own  # the schema check names the fault
+    by_name = {r.get("name"): r for r in taken}
+    added = []
+    for row in own:
+        name = row.get("name") if isinstance(row, dict) else None
+        if name in by_name:
+            by_name[name].update(row)
+        else:
+            added.append(row)
+    return [*taken, *added]
+
+
 def load_table(folder: Path) -> ModelTable:
-    """Read and check `folder/model.yaml`; raise InputError naming the file and variable on any fault."""
+    """Read and check `folder/model.yaml` (with the rows its `variables_from:` takes from another
+    table); raise InputError naming the file and variable on any fault."""
     path = folder / "model.yaml"
     raw = read_yaml_mapping(path, "model table")
+    variables_from, table_files = None, [path]
+    if raw.get("variables_from") is not None:
+        variables_from, source, taken = _taken_rows(path, folder, raw)
+        table_files.append(source)
+        raw = {**raw, "variables": _merged_rows(path, taken, raw.get("variables", []))}
     spec = validated(ModelSpec, raw, str(path), where=lambda loc: _describe_location(raw, loc))
     if spec.name != folder.name:
         raise InputError(f"{path}: name '{spec.name}' must equal the folder name '{folder.name}'")
@@ -292,7 +344,8 @@ def load_table(folder: Path) -> ModelTable:
     variables.extend(derivatives)
     _check_unique_and_dependencies(path, variables)
 
-    table = ModelTable(spec.name, spec.description, spec.version, spec.model_exchange, spec.sources, folder)
+    table = ModelTable(spec.name, spec.description, spec.version, spec.model_exchange, spec.sources, folder,
+                       variables_from=variables_from, table_files=table_files)
     vr = 0
     for type_name in TYPES:
         for index, v in enumerate(v for v in variables if v.type == type_name):

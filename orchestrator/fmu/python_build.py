@@ -127,7 +127,7 @@ def model_description(model_name: str, description: str, table: ModelTable, pyth
 def _input_hash(folder: Path, spec: PythonModelSpec, table: ModelTable, version: str) -> str:
     digest = hashlib.sha256()
     files = [folder / "fmu.yaml", folder / spec.script, *(folder / m for m in spec.modules),
-             table.folder / "model.yaml", vehicle_file(),
+             *table.table_files, vehicle_file(),
              Path(__file__), Path(codegen.__file__), Path(model_table.__file__)]
     for path in files:
         digest.update(path.name.encode())
