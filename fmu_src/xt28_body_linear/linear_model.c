@@ -137,16 +137,32 @@ static int read_count(Parser *p, const char *what, int *n)
     return 0;
 }
 
-static int read_number(Parser *p, const char *what, double *value)
+/* The next token as a finite number into *value: 0; 1 when it is not one (the caller names what was
+ * expected: only a fault pays for the message); -1 at the end of the file. */
+static int next_number(Parser *p, double *value)
 {
-    const char *token = take(p, what);
-    if (!token) return -1;
+    if (p->next >= p->count) return -1;
+    const char *token = p->tokens[p->next++];
     char *end;
     errno = 0;
     *value = strtod(token, &end);
-    if (*end || end == token || (errno == ERANGE && fabs(*value) > 1.0) || !isfinite(*value))
-        return fail(p, "expected %s (a finite number), found '%s'", what, token);
-    return 0;
+    return *end || end == token || (errno == ERANGE && fabs(*value) > 1.0) || !isfinite(*value);
+}
+
+/* "expected <what> (a finite number), found ..." for next_number's result `status`. */
+static int number_fault(Parser *p, int status, const char *what)
+{
+    if (status < 0) {
+        p->next = p->count + 1;
+        return fail(p, "the file ends early: expected %s", what);
+    }
+    return fail(p, "expected %s (a finite number), found '%s'", what, p->tokens[p->next - 1]);
+}
+
+static int read_number(Parser *p, const char *what, double *value)
+{
+    const int status = next_number(p, value);
+    return status ? number_fault(p, status, what) : 0;
 }
 
 static char *copy_text(const char *text)
@@ -184,8 +200,11 @@ static int read_vector(Parser *p, const char *keyword, int n, char **names, doub
     *values = calloc((size_t)n + 1, sizeof **values);
     if (!*values) return fail(p, "out of memory");
     for (int k = 0; k < n; k++) {
-        snprintf(what, sizeof what, "%s value %d of %d (%s)", keyword, k + 1, n, names[k]);
-        if (read_number(p, what, &(*values)[k]) != 0) return -1;
+        const int status = next_number(p, &(*values)[k]);
+        if (status) {
+            snprintf(what, sizeof what, "%s value %d of %d (%s)", keyword, k + 1, n, names[k]);
+            return number_fault(p, status, what);
+        }
     }
     return 0;
 }
@@ -207,8 +226,11 @@ static int read_matrix(Parser *p, const char *keyword, int rows, int cols, doubl
     if (!*values) return fail(p, "out of memory");
     for (int i = 0; i < rows; i++)
         for (int j = 0; j < cols; j++) {
-            snprintf(what, sizeof what, "%s[%d][%d] (row %d, column %d)", keyword, i, j, i + 1, j + 1);
-            if (read_number(p, what, &(*values)[(size_t)i * (size_t)cols + (size_t)j]) != 0) return -1;
+            const int status = next_number(p, &(*values)[(size_t)i * (size_t)cols + (size_t)j]);
+            if (status) {
+                snprintf(what, sizeof what, "%s[%d][%d] (row %d, column %d)", keyword, i, j, i + 1, j + 1);
+                return number_fault(p, status, what);
+            }
         }
     return 0;
 }

@@ -13,8 +13,9 @@
  * y = y0 + y_rate t + C dx + D du with t the time since the start.  As in xt28_body, no output
  * depends directly on an input: the outputs use the inputs held over the last step (the non-linear
  * body's accelerations come from its last derivative evaluation), so model_update has nothing to
- * do.  Exact zeros of [Ad Bd] and [C D] are skipped (the rows are stored sparse): most outputs see
- * a few states only.  energy and angmom_* are computed when read, like xt28_body's.
+ * do.  The products skip the rows and columns of Ad, Bd, C and D that are all zero (constant
+ * outputs; most outputs do not see the inputs) and store a sparse one compressed (block.c).  energy and angmom_* are computed when read,
+ * like xt28_body's.
  */
 #include <math.h>
 #include <stdio.h>
@@ -22,6 +23,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "block.h"
 #include "linear_model.h"
 #include "model.h"
 #include "zoh.h"
@@ -30,87 +32,52 @@
 #define ERROR_SIZE 900
 #define HOW_TO_MAKE "run `cosim linearize CONFIG --out FILE` for this configuration and set matrices to FILE"
 
-/* Rows of a sparse matrix over z = [dx; du]: row r is sum_k value[k] z[column[k]] for k in
- * start[r] .. start[r + 1] - 1. */
-typedef struct {
-    int rows;
-    int *start, *column;
-    double *value;
-} SparseRows;
-
-/* One output row of [C D]: its variable, offset and drift. */
+/* An output of the file: its variable, offset and drift. */
 typedef struct {
     int index;            /* R_ index */
     double y0, y_rate;
 } OutputRow;
 
+/* Outputs written together (at every step, or when an on-demand one is read): y = y0 + y_rate t +
+ * C dx + D du over their rows. */
+typedef struct {
+    int count;
+    OutputRow *rows;
+    Block C, D;
+} OutputGroup;
+
 typedef struct {
     LinearModel *model;
     char key[1200];       /* path and file stamp the model was read from */
     int *input_index;     /* R_ index of file input j */
-    double *z;            /* [dx; du] */
-    double *dx_next;
-    double h;             /* step size of `step`; 0 = not discretized yet */
-    SparseRows step;      /* [Ad Bd] */
-    SparseRows outputs, on_demand;   /* [C D] of the outputs written at every step / when read */
-    OutputRow *output_rows, *on_demand_rows;
+    double *z;            /* [dx; du]: the state and the inputs held over the last step */
+    double *dx_next, *sum, *work;
+    double h;             /* step size of Ad, Bd; 0 = not discretized yet */
+    Block Ad, Bd;
+    OutputGroup outputs, on_demand;
     double start_time;
 } LinearPriv;
 
-static void free_rows(SparseRows *rows)
+/* The group's outputs at simulation time `time` (s), from priv->z. */
+static void write_outputs(ModelInstance *m, const OutputGroup *group, double time)
 {
-    free(rows->start);
-    free(rows->column);
-    free(rows->value);
-    memset(rows, 0, sizeof *rows);
-}
-
-/* The non-zeros of `count` rows of [left right] (left: n_left columns, right: n_right), row k
- * taken from row pick[k] (or k when pick is NULL).  0, or -1 when out of memory. */
-static int sparse_rows(SparseRows *out, int count, const int *pick, const double *left, int n_left,
-                       const double *right, int n_right)
-{
-    size_t nonzero = 0;
-    free_rows(out);
-    for (int k = 0; k < count; k++) {
-        const size_t r = (size_t)(pick ? pick[k] : k);
-        for (int j = 0; j < n_left; j++) nonzero += left[r * n_left + j] != 0.0;
-        for (int j = 0; j < n_right; j++) nonzero += right[r * n_right + j] != 0.0;
-    }
-    out->rows = count;
-    out->start = malloc(((size_t)count + 1) * sizeof *out->start);
-    out->column = malloc((nonzero + 1) * sizeof *out->column);
-    out->value = malloc((nonzero + 1) * sizeof *out->value);
-    if (!out->start || !out->column || !out->value) return -1;
-    size_t e = 0;
-    for (int k = 0; k < count; k++) {
-        const size_t r = (size_t)(pick ? pick[k] : k);
-        out->start[k] = (int)e;
-        for (int j = 0; j < n_left + n_right; j++) {
-            const double v = j < n_left ? left[r * n_left + j] : right[r * n_right + (j - n_left)];
-            if (v == 0.0) continue;
-            out->column[e] = j;
-            out->value[e++] = v;
-        }
-    }
-    out->start[count] = (int)e;
-    return 0;
-}
-
-static inline double row_times(const SparseRows *rows, int r, const double *z)
-{
-    double sum = 0.0;
-    for (int k = rows->start[r]; k < rows->start[r + 1]; k++) sum += rows->value[k] * z[rows->column[k]];
-    return sum;
-}
-
-/* The outputs of `rows` at simulation time `time` (s). */
-static void write_outputs(ModelInstance *m, const SparseRows *rows, const OutputRow *out, double time)
-{
-    const LinearPriv *priv = m->priv;
+    LinearPriv *priv = m->priv;
     const double t = time - priv->start_time;
-    for (int r = 0; r < rows->rows; r++)
-        m->r[out[r].index] = out[r].y0 + out[r].y_rate * t + row_times(rows, r, priv->z);
+    memset(priv->sum, 0, (size_t)group->count * sizeof *priv->sum);
+    block_add(&group->C, priv->z, priv->sum, priv->work);
+    block_add(&group->D, priv->z + priv->model->nx, priv->sum, priv->work);
+    for (int k = 0; k < group->count; k++) {
+        const OutputRow *row = &group->rows[k];
+        m->r[row->index] = row->y0 + row->y_rate * t + priv->sum[k];
+    }
+}
+
+static void free_group(OutputGroup *group)
+{
+    free(group->rows);
+    block_free(&group->C);
+    block_free(&group->D);
+    memset(group, 0, sizeof *group);
 }
 
 static void free_priv(LinearPriv *priv)
@@ -120,11 +87,12 @@ static void free_priv(LinearPriv *priv)
     free(priv->input_index);
     free(priv->z);
     free(priv->dx_next);
-    free_rows(&priv->step);
-    free_rows(&priv->outputs);
-    free_rows(&priv->on_demand);
-    free(priv->output_rows);
-    free(priv->on_demand_rows);
+    free(priv->sum);
+    free(priv->work);
+    block_free(&priv->Ad);
+    block_free(&priv->Bd);
+    free_group(&priv->outputs);
+    free_group(&priv->on_demand);
     free(priv);
 }
 
@@ -276,7 +244,22 @@ static fmi2Status check_parameters(ModelInstance *m, const char *path, const Lin
 
 /* ---- set-up ----------------------------------------------------------------------------------- */
 
-/* Read the file, map its inputs, split its outputs into the eager and the on-demand rows. */
+/* The outputs of the file whose on_demand flag is `on_demand` (file rows; R_ index output_index[i]). */
+static int output_group(OutputGroup *group, const LinearModel *model, const int *output_index, int on_demand,
+                        int *pick)
+{
+    group->rows = malloc(((size_t)model->ny + 1) * sizeof *group->rows);
+    if (!group->rows) return -1;
+    for (int i = 0; i < model->ny; i++)
+        if (model_real_vars[output_index[i]].on_demand == on_demand) {
+            group->rows[group->count] = (OutputRow){output_index[i], model->y0[i], model->y_rate[i]};
+            pick[group->count++] = i;
+        }
+    return block_from(&group->C, group->count, pick, model->C, model->nx) ||
+           block_from(&group->D, group->count, pick, model->D, model->nu);
+}
+
+/* Read the file, map its inputs, group its outputs into the eager and the on-demand ones. */
 static fmi2Status load_model(ModelInstance *m, LinearPriv *priv, const char *path)
 {
     char err[ERROR_SIZE];
@@ -285,45 +268,33 @@ static fmi2Status load_model(ModelInstance *m, LinearPriv *priv, const char *pat
     if (strcmp(model->model, MODEL_VARIABLES_FROM) != 0)
         return model_error(m, "xt28_body_linear: matrices file '%s' is a linear model of '%s', expected "
                               "one of '%s'; " HOW_TO_MAKE, path, model->model, MODEL_VARIABLES_FROM);
-    const int nz = model->nx + model->nu, ny = model->ny;
-    int *output_index = malloc(((size_t)ny + 1) * sizeof *output_index);
-    int *eager = malloc(((size_t)ny + 1) * sizeof *eager), *lazy = malloc(((size_t)ny + 1) * sizeof *lazy);
+    const size_t nx = (size_t)model->nx, ny = (size_t)model->ny,
+                 largest = (nx > ny ? nx : ny) + BLOCK_LANES;
+    int *output_index = malloc((ny + 1) * sizeof *output_index), *pick = malloc((ny + 1) * sizeof *pick);
     priv->input_index = malloc(((size_t)model->nu + 1) * sizeof *priv->input_index);
-    priv->z = calloc((size_t)nz + 1, sizeof *priv->z);
-    priv->dx_next = calloc((size_t)model->nx + 1, sizeof *priv->dx_next);
-    priv->output_rows = malloc(((size_t)ny + 1) * sizeof *priv->output_rows);
-    priv->on_demand_rows = malloc(((size_t)ny + 1) * sizeof *priv->on_demand_rows);
+    priv->z = calloc(nx + (size_t)model->nu + 1, sizeof *priv->z);
+    priv->dx_next = calloc(nx + 1, sizeof *priv->dx_next);
+    priv->sum = calloc(largest, sizeof *priv->sum);
+    priv->work = calloc(largest, sizeof *priv->work);
     fmi2Status status = fmi2Error;
-    if (!output_index || !eager || !lazy || !priv->input_index || !priv->z || !priv->dx_next ||
-        !priv->output_rows || !priv->on_demand_rows) {
+    if (!output_index || !pick || !priv->input_index || !priv->z || !priv->dx_next || !priv->sum || !priv->work)
         model_error(m, "xt28_body_linear: out of memory");
-    } else if (map_names(m, path, "input", model->input_names, model->nu, CAUSALITY_INPUT,
-                         priv->input_index) == fmi2OK &&
-               map_names(m, path, "output", model->output_names, ny, CAUSALITY_OUTPUT, output_index) == fmi2OK) {
-        int n_eager = 0, n_lazy = 0;
-        for (int i = 0; i < ny; i++) {
-            const OutputRow row = {output_index[i], model->y0[i], model->y_rate[i]};
-            if (model_real_vars[output_index[i]].on_demand) {
-                priv->on_demand_rows[n_lazy] = row;
-                lazy[n_lazy++] = i;
-            } else {
-                priv->output_rows[n_eager] = row;
-                eager[n_eager++] = i;
-            }
-        }
-        if (sparse_rows(&priv->outputs, n_eager, eager, model->C, model->nx, model->D, model->nu) == 0 &&
-            sparse_rows(&priv->on_demand, n_lazy, lazy, model->C, model->nx, model->D, model->nu) == 0)
+    else if (map_names(m, path, "input", model->input_names, model->nu, CAUSALITY_INPUT,
+                       priv->input_index) == fmi2OK &&
+             map_names(m, path, "output", model->output_names, model->ny, CAUSALITY_OUTPUT,
+                       output_index) == fmi2OK) {
+        if (output_group(&priv->outputs, model, output_index, 0, pick) == 0 &&
+            output_group(&priv->on_demand, model, output_index, 1, pick) == 0)
             status = fmi2OK;
         else
             model_error(m, "xt28_body_linear: out of memory");
     }
     free(output_index);
-    free(eager);
-    free(lazy);
+    free(pick);
     return status;
 }
 
-/* [Ad Bd] at step h into priv->step. */
+/* Ad, Bd at step h. */
 static fmi2Status discretize(ModelInstance *m, LinearPriv *priv, double h)
 {
     const LinearModel *model = priv->model;
@@ -334,7 +305,8 @@ static fmi2Status discretize(ModelInstance *m, LinearPriv *priv, double h)
     if (zoh_discretize(model->nx, model->nu, model->A, model->B, h, Ad, Bd) != 0)
         status = model_error(m, "xt28_body_linear: the zero-order hold of the matrices file's A, B at the "
                                 "step h = %g s failed (not finite, or out of memory)", h);
-    else if (sparse_rows(&priv->step, model->nx, NULL, Ad, model->nx, Bd, model->nu) != 0)
+    else if (block_from(&priv->Ad, model->nx, NULL, Ad, model->nx) != 0 ||
+             block_from(&priv->Bd, model->nx, NULL, Bd, model->nu) != 0)
         status = model_error(m, "xt28_body_linear: out of memory");
     else
         priv->h = h;
@@ -368,7 +340,7 @@ fmi2Status model_setup(ModelInstance *m)
     if (status != fmi2OK) return fmi2Error;
     memset(priv->z, 0, ((size_t)priv->model->nx + (size_t)priv->model->nu) * sizeof *priv->z);
     priv->start_time = m->time;
-    write_outputs(m, &priv->outputs, priv->output_rows, m->time);
+    write_outputs(m, &priv->outputs, m->time);
     return fmi2OK;
 }
 
@@ -391,14 +363,16 @@ fmi2Status model_step(ModelInstance *m, double h)
     const int nx = model->nx;
     double *z = priv->z;
     for (int j = 0; j < model->nu; j++) z[nx + j] = m->r[priv->input_index[j]] - model->u0[j];
-    for (int i = 0; i < nx; i++) priv->dx_next[i] = row_times(&priv->step, i, z);
+    memset(priv->dx_next, 0, (size_t)nx * sizeof *priv->dx_next);
+    block_add(&priv->Ad, z, priv->dx_next, priv->work);
+    block_add(&priv->Bd, z + nx, priv->dx_next, priv->work);
     for (int i = 0; i < nx; i++) {
         if (!isfinite(priv->dx_next[i]))
             return model_error(m, "xt28_body_linear: state %s became NaN/Inf in the step from t = %g s to %g s",
                                model->state_names[i], m->time, m->time + h);
         z[i] = priv->dx_next[i];
     }
-    write_outputs(m, &priv->outputs, priv->output_rows, m->time + h); /* at the step's end */
+    write_outputs(m, &priv->outputs, m->time + h); /* at the step's end */
     return fmi2OK;
 }
 
@@ -407,7 +381,7 @@ fmi2Status model_on_demand(ModelInstance *m)
 {
     const LinearPriv *priv = m->priv;
     if (!priv) return model_error(m, "xt28_body_linear: outputs read before model_setup");
-    write_outputs(m, &priv->on_demand, priv->on_demand_rows, m->time);
+    write_outputs(m, &priv->on_demand, m->time);
     return fmi2OK;
 }
 

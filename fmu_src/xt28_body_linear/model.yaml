@@ -10,7 +10,7 @@ description: >-
   state-space model of its operating point read from a matrices file and integrated exactly under
   inputs held over each step (zero-order hold); valid only at the parameter values it was linearized at.
 model_exchange: false
-sources: [linear_model.c, zoh.c, model.c]
+sources: [linear_model.c, zoh.c, block.c, model.c]
 variables_from:
   table: ../xt28_body
   causalities: [parameter, input, output]
