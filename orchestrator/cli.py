@@ -6,6 +6,7 @@
                                          (CONFIG: a run config .yaml, an SSP .ssp, or one FMU .fmu)
     cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
     cosim optimize CONFIG [--out DIR] [--workers N | --scheduler tcp://H:P] [--resume] [--set K=V]
+    cosim linearize CONFIG [--out FILE] [--force] [--component NAME] [--set K=V]   the body's A, B, C, D
 
 Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 """
@@ -72,6 +73,12 @@ def _optimize(args: argparse.Namespace) -> int:
                             scheduler=args.scheduler, resume=args.resume, allow_code=args.allow_code)
 
 
+def _linearize(args: argparse.Namespace) -> int:
+    from orchestrator.study.linearize_run import linearize_to_file
+
+    return linearize_to_file(args.config, args.set, Path(args.out) if args.out else None, force=args.force,
+                             component=args.component, tolerance=args.tolerance, verbose=args.verbose)
+
 
 def _add_set(parser: argparse.ArgumentParser, help_text: str) -> None:
     """The `--set KEY=VALUE` option every config-reading command takes (repeatable, values as YAML)."""
@@ -129,6 +136,20 @@ def parser() -> argparse.ArgumentParser:
     export.add_argument("--force", action="store_true", help="replace an existing file")
     _add_set(export, "override a config value before exporting")
     export.set_defaults(func=_export_ssp)
+
+    linearize = sub.add_parser("linearize", help="linearize the body (Model Exchange) at the static equilibrium; "
+                                                 "print the coupled machine's modes")
+    linearize.add_argument("config", help="run config (.yaml) whose body FMU has Model Exchange")
+    linearize.add_argument("--out", help="the linear model file (default CONFIG_NAME.linear.txt here); the modes "
+                                         "go beside it, OUT with .modes.json")
+    linearize.add_argument("--force", action="store_true", help="replace existing files")
+    linearize.add_argument("--component", help="the component to linearize (default body, or the one with "
+                                               "Model Exchange)")
+    linearize.add_argument("--tolerance", type=float, default=1e-5, metavar="RATE",
+                           help="largest |dx/dt| allowed at the operating point (default 1e-5)")
+    linearize.add_argument("--verbose", action="store_true", help="the whole step study and every mode")
+    _add_set(linearize, "override a config value, e.g. components.susp.parameters.k_front=90000")
+    linearize.set_defaults(func=_linearize)
     return p
 
 
