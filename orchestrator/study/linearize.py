@@ -60,7 +60,7 @@ class StepStudy:
         return out
 
 
-def _index(component: Component, names: list[str]) -> list[int]:
+def _value_references(component: Component, names: list[str]) -> list[int]:
     return [component.variable(name).valueReference for name in names]
 
 
@@ -75,8 +75,8 @@ class ModelExchangeBody:
         self.inputs = [v.name for v in description.modelVariables if v.causality == "input" and v.type == "Real"]
         self.outputs = [v.name for v in description.modelVariables if v.causality == "output" and v.type == "Real"]
         self.nx = len(self.states)
-        self._input_vrs = _index(component, self.inputs)
-        self._output_vrs = _index(component, self.outputs)
+        self._input_vrs = _value_references(component, self.inputs)
+        self._output_vrs = _value_references(component, self.outputs)
         self.log = MessageLog()
         self.fmu = FMU2Model(guid=description.guid, unzipDirectory=str(component.fmu.directory),
                              modelIdentifier=description.modelExchange.modelIdentifier,
@@ -169,7 +169,7 @@ def body_component(system: System, name: str | None) -> int:
 def operating_inputs(loaded: LoadedSystem, k: int, inputs: list[str]) -> np.ndarray:
     """The Real inputs of component k as the initialization of the system left them."""
     component = loaded.system.components[k]
-    return np.array(loaded.slaves[k].getReal(_index(component, inputs)))
+    return np.array(loaded.slaves[k].getReal(_value_references(component, inputs)))
 
 
 @dataclass
