@@ -28,11 +28,11 @@ VALIDATE_TIMEOUT = 20.0  # s: `cosim validate --timeout`'s default
 
 
 def _build(args: argparse.Namespace) -> int:
-    from orchestrator.fmu.build import build_all
     from orchestrator.fmu.c_helpers import compile_helper
     from orchestrator.master.compiled import SOURCE as LOOP_SOURCE
+    from orchestrator.study.linear_resources import build_project
 
-    for result in build_all(args.names or None, force=args.force):
+    for result in build_project(args.names or None, force=args.force):
         state = "built" if result.rebuilt else "up to date"
         print(f"{result.name:16s} {state:10s} {result.path}")
     print(f"{'native master':16s} {'ready':10s} {compile_helper(LOOP_SOURCE)}")

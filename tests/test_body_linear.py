@@ -291,10 +291,12 @@ def test_matrix_exponential_of_closed_forms(zoh_library):
 # ---- the FMU as a product: validation, another importer, the XT28 run -----------------------------
 
 def with_default_matrices(fmu: Path, text: str, out: Path) -> Path:
-    """A copy of the FMU whose resources/ ship `text` as the default matrices file."""
-    shutil.copy(fmu, out)
-    with zipfile.ZipFile(out, "a") as zf:
-        zf.writestr(f"resources/{DEFAULT_RESOURCE}", text)
+    """A copy of the FMU whose resources/ ship `text` as their one linear model."""
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as target:
+        for member in source.infolist():
+            if not (member.filename.startswith("resources/") and member.filename.endswith(".txt")):
+                target.writestr(member, source.read(member))
+        target.writestr(f"resources/{DEFAULT_RESOURCE}", text)
     return out
 
 
@@ -374,7 +376,7 @@ BAD_FILES = {
 }
 
 
-@pytest.mark.parametrize("case", [*BAD_FILES, "a parameter that differs", "no file at all"])
+@pytest.mark.parametrize("case", [*BAD_FILES, "a parameter that differs", "no shipped model matches"])
 def test_a_file_that_does_not_match_is_refused_with_exit_2(linear_fmu, interface, tmp_path, case):
     path = tmp_path / "model.txt"
     good = oscillator(interface, 4.0e4)
@@ -384,15 +386,18 @@ def test_a_file_that_does_not_match_is_refused_with_exit_2(linear_fmu, interface
         extra, expected = ["--set", "chassis_mass=25000"], [
             "parameter chassis_mass = 25000 in this run", "linearized at chassis_mass = 21989.999",
             "cosim linearize CONFIG --out FILE"]
-    elif case == "no file at all":
-        expected = ["the parameter matrices is empty", f"resources/{DEFAULT_RESOURCE}", "cosim linearize CONFIG --out FILE"]
+    elif case == "no shipped model matches":
+        extra, expected = ["--set", "speed=1.2"], [
+            "the parameter matrices is empty and no linear model in the FMU's resources/ was linearized at this "
+            "run's parameters", "speed_iso.txt: speed 1.6667 (this run: 1.2)", "speed_track.txt: speed 1 (this run: 1.2)",
+            "cosim linearize CONFIG --out FILE"]
     else:
         edit, expected = BAD_FILES[case]
         if edit:
             bad = edit(good, interface)
             assert bad != good
             path.write_text(bad)
-    if case != "no file at all":
+    if case != "no shipped model matches":
         extra += ["--set", f"matrices={path}"]
         expected = [*expected, f"matrices file '{path}'"] if case != "a parameter that differs" else expected
     out = tmp_path / "out"

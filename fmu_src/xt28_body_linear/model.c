@@ -1,7 +1,8 @@
 /* FMI glue of the linear XT28 body: the matrices file (linear_model.c) checked against this FMU's
  * interface, then stepped exactly under the held inputs (zoh.c).  docs/body-linear.md.
  *
- * Set-up: the file (parameter `matrices`, or resources/xt28_body_linear.txt) must linearize
+ * Set-up: the file (parameter `matrices`; empty: the one of the FMU's resources/ (the .txt files) linearized at
+ * this run's parameters, `cosim build` ships one per operating point) must linearize
  * MODEL_VARIABLES_FROM (xt28_body, whose variable rows this FMU takes), its inputs and outputs must
  * be exactly this FMU's Real inputs and outputs (any order: mapped by name), and every parameter of
  * this run must equal the value the file was linearized at, but for integrator_order and substeps,
@@ -21,6 +22,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 
 #include "block.h"
@@ -28,7 +30,7 @@
 #include "model.h"
 #include "zoh.h"
 
-#define DEFAULT_MATRICES_FILE "xt28_body_linear.txt" /* in the FMU's resources/ */
+#define RESOURCE_SUFFIX ".txt" /* the linear models in the FMU's resources/ */
 #define ERROR_SIZE 900
 #define HOW_TO_MAKE "run `cosim linearize CONFIG --out FILE` for this configuration and set matrices to FILE"
 
@@ -98,27 +100,80 @@ static void free_priv(LinearPriv *priv)
 
 /* ---- the file and its checks ----------------------------------------------------------------- */
 
+static int parameter_value(const ModelInstance *m, const char *name, double *value);
+static int ignored_parameter(const char *name);
+static void format_value(double value, char *text, size_t size);
+
+/* The first parameter of `model` whose value differs from this run's (its name and both values in
+ * `text`), or 0 when every one agrees. */
+static int parameter_differs(const ModelInstance *m, const LinearModel *model, char *text, size_t size)
+{
+    for (int k = 0; k < model->np; k++) {
+        double value = NAN;
+        char there[40], here[40];
+        if (ignored_parameter(model->parameter_names[k])) continue;
+        if (!parameter_value(m, model->parameter_names[k], &value) || value != model->parameter_values[k]) {
+            format_value(model->parameter_values[k], there, sizeof there);
+            format_value(value, here, sizeof here);
+            snprintf(text, size, "%s %s (this run: %s)", model->parameter_names[k], there, here);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* The file of the FMU's resources/ linearized at this run's parameters (malloc'd), or NULL after
+ * model_error naming, for each file there, its first parameter that differs (or the two files that
+ * both match: which one holds would be a matter of listing order). */
+static char *matching_resource(ModelInstance *m)
+{
+    const char *dir = m->resource_dir ? m->resource_dir : "";
+    char tried[ERROR_SIZE] = "", err[ERROR_SIZE];
+    DIR *listing = m->resource_dir ? opendir(dir) : NULL;
+    struct dirent *entry;
+    char *found = NULL, *second = NULL;
+    while (listing && !second && (entry = readdir(listing)) != NULL) {
+        size_t n = strlen(entry->d_name), used = strlen(tried);
+        if (n <= strlen(RESOURCE_SUFFIX) || strcmp(entry->d_name + n - strlen(RESOURCE_SUFFIX), RESOURCE_SUFFIX))
+            continue;
+        char *path = malloc(strlen(dir) + n + 2);
+        if (!path) break;
+        sprintf(path, "%s/%s", dir, entry->d_name);
+        LinearModel *model = linear_model_read(path, err, sizeof err);
+        char differs[200] = "";
+        if (model && !parameter_differs(m, model, differs, sizeof differs)) {
+            if (found) second = path;
+            else found = path;
+        } else {
+            snprintf(tried + used, sizeof tried - used, "%s%s: %s", used ? "; " : "", entry->d_name,
+                     model ? differs : "not a linear model");
+            free(path);
+        }
+        if (model) linear_model_free(model);
+    }
+    if (listing) closedir(listing);
+    if (second) {
+        model_error(m, "xt28_body_linear: two linear models in the FMU's resources/ were linearized at this run's "
+                       "parameters (%s and %s); set matrices to the one to use", found, second);
+        free(found);
+        free(second);
+        return NULL;
+    }
+    if (!found)
+        model_error(m, "xt28_body_linear: the parameter matrices is empty and no linear model in the FMU's "
+                       "resources/ was linearized at this run's parameters (%s); " HOW_TO_MAKE,
+                    tried[0] ? tried : "it holds none");
+    return found;
+}
+
 /* The matrices file's path (malloc'd), or NULL after model_error. */
 static char *matrices_path(ModelInstance *m)
 {
     const char *file = m->s[S_matrices] ? m->s[S_matrices] : "";
-    char *path;
-    if (file[0]) {
-        path = malloc(strlen(file) + 1);
-        if (path) strcpy(path, file);
-    } else {
-        struct stat st;
-        const char *dir = m->resource_dir ? m->resource_dir : "";
-        path = malloc(strlen(dir) + sizeof DEFAULT_MATRICES_FILE + 2);
-        if (path) sprintf(path, "%s/%s", dir, DEFAULT_MATRICES_FILE);
-        if (path && (!m->resource_dir || stat(path, &st) != 0)) {
-            free(path);
-            model_error(m, "xt28_body_linear: no matrices file: the parameter matrices is empty and the "
-                           "FMU ships no resources/%s; " HOW_TO_MAKE, DEFAULT_MATRICES_FILE);
-            return NULL;
-        }
-    }
-    if (!path) model_error(m, "xt28_body_linear: out of memory");
+    if (!file[0]) return matching_resource(m);
+    char *path = malloc(strlen(file) + 1);
+    if (path) strcpy(path, file);
+    else model_error(m, "xt28_body_linear: out of memory");
     return path;
 }
 

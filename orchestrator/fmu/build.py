@@ -56,11 +56,11 @@ def _resource_files(folder: Path) -> list[Path]:
     return sorted(p for p in resources.rglob("*") if p.is_file()) if resources.is_dir() else []
 
 
-def _input_hash(table: ModelTable, files: list[Path], compiler: str) -> str:
+def _input_hash(table: ModelTable, files: list[Path], compiler: str, generated: list[Path]) -> str:
     digest = hashlib.sha256()
     generator_sources = [Path(codegen.__file__), Path(model_table.__file__), Path(__file__)]
     for path in [*table.table_files, vehicle_file(), *files, *generator_sources,
-                 *_resource_files(table.folder)]:
+                 *_resource_files(table.folder), *generated]:
         digest.update(str(path.name).encode())
         digest.update(path.read_bytes())
     digest.update(" ".join(CFLAGS).encode())
@@ -77,7 +77,8 @@ def _compile(compiler: str, sources_dir: Path, c_files: list[str], output: Path)
         raise BuildError(f"compiling {output.stem} failed ({' '.join(command)}):\n{result.stderr.strip()}")
 
 
-def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, library: Path) -> None:
+def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, library: Path,
+               generated: list[Path]) -> None:
     """Zip the FMU next to its final place, then move it there (never a half-written FMU)."""
     fmu_path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{table.name}.", suffix=".fmu.tmp", dir=fmu_path.parent)
@@ -91,6 +92,8 @@ def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, l
             resources = table.folder / "resources"
             for path in _resource_files(table.folder):
                 zf.write(path, f"resources/{path.relative_to(resources).as_posix()}")
+            for path in generated:
+                zf.write(path, f"resources/{path.name}")
         os.replace(tmp, fmu_path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -98,16 +101,18 @@ def _write_fmu(fmu_path: Path, table: ModelTable, xml: str, sources_dir: Path, l
 
 
 def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False,
-                work_dir: Path | None = None) -> BuildResult:
+                work_dir: Path | None = None, generated: list[Path] | None = None) -> BuildResult:
     """Build one model folder into `out_dir/NAME.fmu` unless it is up to date; the generated
-    sources and the input hash stay in `work_dir/NAME` (default: the project's `build/`)."""
+    sources and the input hash stay in `work_dir/NAME` (default: the project's `build/`).
+    `generated`: files made for this FMU by another step of the build, shipped in its resources/."""
+    generated = list(generated or [])
     table = load_table(folder)
     common = _common_files()
     files = common + _model_files(table)
     fmu_path = out_dir / f"{table.name}.fmu"
     work = (work_dir or project_root() / "build") / table.name
     stamp = work / "inputs.sha256"
-    input_hash = _input_hash(table, files, compiler)
+    input_hash = _input_hash(table, files, compiler, generated)
     if not force and fmu_path.is_file() and stamp.is_file() and stamp.read_text() == input_hash:
         return BuildResult(table.name, fmu_path, rebuilt=False)
 
@@ -128,7 +133,7 @@ def build_model(folder: Path, out_dir: Path, compiler: str, force: bool = False,
     (work / "modelDescription.xml").write_text(xml)
     library = work / f"{table.name}{shared_library_suffix()}"
     _compile(compiler, sources_dir, c_files, library)
-    _write_fmu(fmu_path, table, xml, sources_dir, library)
+    _write_fmu(fmu_path, table, xml, sources_dir, library, generated)
     stamp.write_text(input_hash)
     return BuildResult(table.name, fmu_path, rebuilt=True)
 
@@ -143,9 +148,10 @@ def python_model_folders(src: Path | None = None) -> list[Path]:
 
 
 def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path | None = None,
-              src_dir: Path | None = None, work_dir: Path | None = None) -> list[BuildResult]:
-    """Build the named models (default: all) of `src_dir` (default `fmu_src/`, C models and Python
-    models) into `out_dir` (default `fmus/`), working in `work_dir` (default `build/`)."""
+              src_dir: Path | None = None, work_dir: Path | None = None,
+              exclude: tuple[str, ...] = ()) -> list[BuildResult]:
+    """Build the named models (default: all but `exclude`) of `src_dir` (default `fmu_src/`, C models
+    and Python models) into `out_dir` (default `fmus/`), working in `work_dir` (default `build/`)."""
     from orchestrator.fmu.python_build import build_python_model
 
     compiler = find_compiler()
@@ -169,4 +175,5 @@ def build_all(names: list[str] | None = None, force: bool = False, out_dir: Path
                 raise InputError(f"{src}: no model named '{name}'{did_you_mean(name, candidates)}; "
                                  f"models: {', '.join(candidates)}")
         folders = [known[n] for n in names]
+    folders = [f for f in folders if f.name not in exclude]
     return [build_model(folder, out, compiler, force, work_dir) for folder in folders] + python_results
