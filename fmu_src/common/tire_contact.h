@@ -236,4 +236,13 @@ static inline double contact_lateral_after(const ContactKinematics *k, double y,
     return contact_lateral_limit(k, y);
 }
 
+/* dy/dt (m/s) for Model Exchange: the same law, y' = -(decay y + drift) at the limited y, and 0 where
+ * y is at the friction limit and the law would carry it beyond (the contact slides). */
+static inline double contact_lateral_rate(const ContactKinematics *k, double y) {
+    double limited = contact_lateral_limit(k, y);
+    double rate = -(k->decay * limited + k->drift);
+    if ((limited >= k->limit && rate > 0.0) || (limited <= -k->limit && rate < 0.0)) return 0.0;
+    return rate;
+}
+
 #endif

@@ -7,13 +7,17 @@
  * 2a, their centres evenly over cam_base = tandem_ratio x 2a around the hub; a is the contact
  * half-length at the nominal load, fixed, so the cams filter the road alone.  The effective road
  * plane under the hub has the cams' mean height and their least-squares slope, both weighted by a
- * parabolic contact pressure.  State: the lateral deflection of each wheel.
+ * parabolic contact pressure.  State: the lateral deflection of each wheel (q_lateral; Model Exchange
+ * gives its derivative, Co-Simulation integrates it exactly over a step).
  */
 #include <math.h>
 #include <stdlib.h>
 
 #include "model.h"
 #include "tire_contact.h"
+
+/* der(q_lateral) of wheel w (the generated derivatives follow their states, wheel by wheel) */
+#define R_der_q_lateral(w) (R_der_q_lateral_fl + (w))
 
 #define RADIUS_TOLERANCE 1e-9 /* relative: the road's disc must be this tire's */
 
@@ -125,9 +129,10 @@ static fmi2Status update_wheels(ModelInstance *m, double h) {
     for (int w = 0; w < N_WHEELS; w++) {
         ContactState s = wheel_state(m, w, data->weight, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
-        double y = m->r[R_lateral_deflection(w)];
+        double y = m->r[R_q_lateral(w)];
         if (h > 0.0) y = contact_lateral_after(&k, y, h);
         ContactForces f = contact_forces_at(&t, &k, y);
+        m->r[R_q_lateral(w)] = y;
         m->r[R_lateral_deflection(w)] = y;
         write_wheel(m, w, &s, &f);
     }
@@ -144,7 +149,7 @@ fmi2Status model_setup(ModelInstance *m) {
     cam_weights(m, data->weight);
     m->priv = data;
     for (int w = 0; w < N_WHEELS; w++) {
-        m->r[R_lateral_deflection(w)] = 0.0;
+        m->r[R_q_lateral(w)] = m->r[R_lateral_deflection(w)] = 0.0;
         m->r[R_contact_half_length(w)] = a;
         m->r[R_cam_half_base(w)] = m->r[R_tandem_ratio] * a;
     }
@@ -152,6 +157,21 @@ fmi2Status model_setup(ModelInstance *m) {
 }
 
 fmi2Status model_step(ModelInstance *m, double h) { return update_wheels(m, h); }
+
+/* Model Exchange: der(q_lateral) of every wheel from the same law on the current inputs. */
+fmi2Status model_derivatives(ModelInstance *m) {
+    TireData t = tire_data(m);
+    HeadingMemo memo = CONTACT_HEADING_ZERO;
+    const EnvelopeData *data = m->priv;
+    if (!data) return model_error(m, "tire_envelope: model_derivatives before model_setup");
+    if (check_road_radius(m) != fmi2OK) return fmi2Error;
+    for (int w = 0; w < N_WHEELS; w++) {
+        ContactState s = wheel_state(m, w, data->weight, &memo);
+        ContactKinematics k = contact_kinematics(&t, &s);
+        m->r[R_der_q_lateral(w)] = contact_lateral_rate(&k, m->r[R_q_lateral(w)]);
+    }
+    return fmi2OK;
+}
 
 void model_cleanup(ModelInstance *m) {
     free(m->priv);

@@ -7,6 +7,7 @@ description: >-
   disc of the tire's radius sees it); their weighted mean and slope give the effective road plane,
   on which the contact law of tire_point acts (docs/tires.md). In the rigid limit it rolls like a
   rigid wheel.
+model_exchange: true
 sources: [model.c]
 variables:
   - {name: stiffness, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0,
@@ -109,3 +110,6 @@ variables:
      description: "Effective road height under the hub: the weighted mean of the cam heights"}
   - {name: effective_slope, per_wheel: true, type: Real, causality: output, unit: "1", depends: [cam_z_0, cam_dzdx_0, cam_z_1, cam_dzdx_1, cam_z_2, cam_dzdx_2, cam_z_3, cam_dzdx_3, cam_z_4, cam_dzdx_4, cam_base],
      description: "Effective road slope: the weighted least-squares slope of the cam heights along the row"}
+  # ---- continuous states (Model Exchange; Co-Simulation integrates them exactly over a step)
+  - {name: q_lateral, per_wheel: true, type: Real, causality: local, unit: m, state: true,
+     description: "Lateral deflection y of the contact point against the wheel, the state (lateral_deflection reports it)"}

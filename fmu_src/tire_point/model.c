@@ -1,10 +1,14 @@
 /* Single-point tire (docs/tires.md): per wheel, the contact law of tire_contact.h on the road's
  * plane under the hub.  The force stays vertical on the road's profile (the thesis' point contact:
  * the road's rate slope * vx enters only the damper), and tilts with the road's cross slope.
- * State: the lateral deflection of each wheel's contact point.
+ * State: the lateral deflection of each wheel's contact point (q_lateral; Model Exchange gives its
+ * derivative, Co-Simulation integrates it exactly over a step).
  */
 #include "model.h"
 #include "tire_contact.h"
+
+/* der(q_lateral) of wheel w (the generated derivatives follow their states, wheel by wheel) */
+#define R_der_q_lateral(w) (R_der_q_lateral_fl + (w))
 
 static TireData tire_data(const ModelInstance *m) {
     TireData t = {m->r[R_stiffness], m->r[R_damping], m->r[R_damping_onset], m->r[R_unloaded_radius], m->r[R_lateral_stiffness],
@@ -45,9 +49,10 @@ static fmi2Status update_wheels(ModelInstance *m, double h) {
     for (int w = 0; w < N_WHEELS; w++) {
         ContactState s = wheel_state(m, w, &memo);
         ContactKinematics k = contact_kinematics(&t, &s);
-        double y = m->r[R_lateral_deflection(w)];
+        double y = m->r[R_q_lateral(w)];
         if (h > 0.0) y = contact_lateral_after(&k, y, h);
         ContactForces f = contact_forces_at(&t, &k, y);
+        m->r[R_q_lateral(w)] = y;
         m->r[R_lateral_deflection(w)] = y;
         write_wheel(m, w, &f);
     }
@@ -57,10 +62,22 @@ static fmi2Status update_wheels(ModelInstance *m, double h) {
 fmi2Status model_update(ModelInstance *m) { return update_wheels(m, 0.0); }
 
 fmi2Status model_setup(ModelInstance *m) {
-    for (int w = 0; w < N_WHEELS; w++) m->r[R_lateral_deflection(w)] = 0.0;
+    for (int w = 0; w < N_WHEELS; w++) m->r[R_q_lateral(w)] = m->r[R_lateral_deflection(w)] = 0.0;
     return model_update(m);
 }
 
 fmi2Status model_step(ModelInstance *m, double h) { return update_wheels(m, h); }
+
+/* Model Exchange: der(q_lateral) of every wheel from the same law on the current inputs. */
+fmi2Status model_derivatives(ModelInstance *m) {
+    TireData t = tire_data(m);
+    HeadingMemo memo = CONTACT_HEADING_ZERO;
+    for (int w = 0; w < N_WHEELS; w++) {
+        ContactState s = wheel_state(m, w, &memo);
+        ContactKinematics k = contact_kinematics(&t, &s);
+        m->r[R_der_q_lateral(w)] = contact_lateral_rate(&k, m->r[R_q_lateral(w)]);
+    }
+    return fmi2OK;
+}
 
 void model_cleanup(ModelInstance *m) { (void)m; }

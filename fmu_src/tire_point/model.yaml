@@ -5,6 +5,7 @@ description: >-
   force with relaxation and a friction limit and rolling resistance (docs/tires.md). Valid where the
   road's wavelengths are long against the contact patch (ISO 8608 terrain); on obstacles use
   tire_envelope.
+model_exchange: true
 sources: [model.c]
 variables:
   - {name: stiffness, type: Real, causality: parameter, unit: N/m, start: "vehicle:tire.stiffness", min: 1.0,
@@ -71,3 +72,6 @@ variables:
      description: "Lateral deflection y of the contact point against the wheel (a state)"}
   - {name: contact, per_wheel: true, type: Boolean, causality: output, variability: discrete, depends: [hub_z, hub_vx, hub_vy, hub_vz, wheel_heading, wheel_roll_rate, road_z, road_dzdx, road_dzdy, road_vz],
      description: "True while the tire pushes on the ground"}
+  # ---- continuous states (Model Exchange; Co-Simulation integrates them exactly over a step)
+  - {name: q_lateral, per_wheel: true, type: Real, causality: local, unit: m, state: true,
+     description: "Lateral deflection y of the contact point against the wheel, the state (lateral_deflection reports it)"}
