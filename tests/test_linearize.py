@@ -1,9 +1,11 @@
 """`cosim linearize`: the body's linearization through Model Exchange, its step study, its file, the
-coupled machine's modes against the free response of the non-linear co-simulation, and bad input.
+tires' Model Exchange against their co-simulation step, the coupled machine's heave, pitch and roll
+against the free response of the non-linear co-simulation, and bad input.
 
-References: the non-linear body itself (its Model Exchange derivatives integrated by scipy, and the
-co-simulation's free response after a kick, whose frequencies a least-squares fit of damped
-sinusoids measures). docs/linear-model.md gives the numbers.
+References: the non-linear FMUs themselves (the body's Model Exchange derivatives integrated by
+scipy; the tire's co-simulation step, which integrates its lateral law exactly; the co-simulation's
+free response after a kick, whose frequencies a least-squares fit of damped sinusoids measures).
+docs/linear-model.md gives the numbers.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from orchestrator.master import Simulator
 from orchestrator.master.loaded import LoadedSystem
 from orchestrator.paths import configs_dir
 from orchestrator.study.linear_model import read_linear_model
-from orchestrator.study.linearize import ModelExchangeBody
+from orchestrator.study.linearize import ModelExchangeBody, operating_inputs
 from orchestrator.study.linearize_run import linearize_config, modes_path
 from orchestrator.study.run import prepare
 
@@ -83,7 +85,7 @@ def _fit_damped_sinusoids(time: np.ndarray, signals: list[np.ndarray], guesses: 
     start = np.concatenate([np.ones(n), 2 * np.pi * np.array(guesses), np.zeros(2 * n * len(signals))])
     fitted = least_squares(residual, start)
     assert np.sqrt(np.mean(fitted.fun ** 2)) < 1e-3  # the two modes describe the response
-    return np.sort(fitted.x[n:2 * n] / (2 * np.pi))
+    return np.sort(np.abs(fitted.x[n:2 * n]) / (2 * np.pi))
 
 
 def _zero_crossing_frequency(time: np.ndarray, signal: np.ndarray) -> float:
@@ -109,6 +111,62 @@ def test_heave_and_pitch_frequencies_match_the_free_response_within_2_percent(fl
     measured = _fit_damped_sinusoids(time, signals, [0.95 * rough, 1.05 * rough])
     linear = np.sort([found["heave"].damped_frequency, found["pitch"].damped_frequency])
     assert np.all(np.abs(linear / measured - 1.0) < FREQUENCY_TOLERANCE), (linear, measured)
+
+
+def _oscillation(found, name: str):  # noqa: ANN001, ANN202
+    """The one oscillatory mode of that name."""
+    (mode,) = [m for m in found if m.name == name and m.damped_frequency > 0.0]
+    return mode
+
+
+def test_the_roll_frequency_matches_the_free_response_within_2_percent(flat):
+    """A roll kick (init_roll_rate) on the flat road: after 0.5 s the roll angle is fitted by two
+    damped sinusoids, started at its zero-crossing frequency and five times it. The slower is the
+    roll the kick shows, about an axis near the ground with the centre of mass swaying (the tires'
+    lateral deflection, Model Exchange states of the coupled machine, gives its stiffness); the
+    faster, the roll about a high axis, has decayed to a tenth by 0.5 s and is not asserted."""
+    roll = _oscillation(flat[2], "roll+sway")
+    prepared = prepare(FLAT, ["components.body.parameters.init_roll_rate=0.01", "experiment.stop=8",
+                              "record.signals=[body.roll]"])
+    with Simulator(prepared.system) as simulator:
+        run = simulator.run()
+    assert run.ok
+    keep = run.time >= 0.5
+    time = run.time[keep] - 0.5
+    signal = (run.signal("body.roll") - run.signal("body.roll")[0])[keep]
+    rough = _zero_crossing_frequency(time, signal)
+    measured = _fit_damped_sinusoids(time, [signal], [rough, 5.0 * rough])[0]
+    assert abs(roll.damped_frequency / measured - 1.0) < FREQUENCY_TOLERANCE, (roll.damped_frequency, measured)
+
+
+@pytest.mark.parametrize("config", [FLAT, TRACK], ids=["point-standing", "envelope-rolling"])
+def test_the_tires_model_exchange_derivative_is_the_slope_of_their_co_simulation_step(fmus, config):
+    """The tire's lateral deflection: der(q_lateral) from Model Exchange against (y(h) - y(0)) / h of
+    the co-simulation instance, whose step integrates the same law exactly, for a short h (its error
+    is decay h / 2, 5e-5 at 1 m/s), with a lateral slip at every hub (0.02 m/s)."""
+    prepared = prepare(config)
+    k = prepared.system.index("tire")
+    component = prepared.system.components[k]
+    loaded = LoadedSystem(prepared.system)
+    instance = ModelExchangeBody(component)
+    try:
+        loaded.initialize()
+        slave = loaded.slaves[k]
+        u = operating_inputs(loaded, k, instance.inputs)
+        for wheel in ("fl", "fr", "ml", "mr", "rl", "rr"):
+            u[instance.inputs.index(f"hub_vy_{wheel}")] += 0.02
+        x0 = np.array(slave.getReal([component.variable(name).valueReference for name in instance.states]))
+        rate = instance.evaluate(x0, u)[0]
+        slave.setReal([component.variable(name).valueReference for name in instance.inputs], list(u))
+        h = 1e-4
+        slave.doStep(0.0, h)
+        stepped = np.array(slave.getReal([component.variable(name).valueReference for name in instance.states]))
+    finally:
+        instance.close()
+        loaded.close()
+    assert instance.states == [f"q_lateral_{wheel}" for wheel in ("fl", "fr", "ml", "mr", "rl", "rr")]
+    assert np.all(np.abs(rate) > 1e-3)
+    np.testing.assert_allclose(rate, (stepped - x0) / h, rtol=2e-4)
 
 
 def test_the_file_reads_back_with_the_body_fmus_names(fmus, tmp_path, capsys):

@@ -1,11 +1,17 @@
 """The coupled machine's linear modes: the body's linear model closed through the other components.
 
-Every other component connected to the body (the suspension, the tires, the road) enters by the
-derivatives of its outputs with respect to its inputs (fmi2SetReal of an input, fmi2GetReal of the
-outputs, no step) on its co-simulation instance at the initialized state. The body's inputs then
-follow from its states: du = K dx, and the coupled machine is d(dx)/dt = (A + B K) dx. A component
-with internal dynamics (a controller's lag or filter) is not a map from inputs to outputs; it is
-refused (docs/linear-model.md says how this is found).
+Every other component connected to the body (the suspension, the tires, the road) enters as a linear
+map from its connected inputs to its connected outputs about the initialized state:
+- a component with Model Exchange (the tires: the lateral deflection of each contact point) by its
+  own A, B, C, D, central differences through a second, Model Exchange instance at the states and
+  inputs of its co-simulation instance, so that its states join the coupled machine's;
+- any other by its feedthrough: central differences of its outputs with respect to its inputs
+  (fmi2SetReal of one input, fmi2GetReal of the outputs, no step) on its co-simulation instance.
+With the connections (and their factors), every input follows from the signals and every signal from
+the states, and the coupled machine is d(dx)/dt = A_c dx over the body's states and those of the other
+components with Model Exchange. A component without Model Exchange that has internal dynamics (a
+controller's lag or filter) is not a map from inputs to outputs; it is refused (docs/linear-model.md
+says how this is found).
 """
 
 from __future__ import annotations
@@ -13,40 +19,55 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from orchestrator.errors import InputError, SimulationError
 from orchestrator.master.loaded import LoadedSystem
 from orchestrator.study.linear_model import LinearModel
+from orchestrator.study.linearize import (EQUILIBRIUM_TOLERANCE, ModelExchangeBody, central_differences,
+                                          check_equilibrium, operating_inputs, perturbations)
 
 MEMORY_TOLERANCE = 0.01  # a step may move the perturbed outputs by this share of their feedthrough change
 SHAPE_SHARE = 0.5  # a state takes part in a mode's name if its share is at least this of the largest
 
 
 @dataclass
-class Feedthrough:
-    """One component's linearized outputs about the initialized state: d(outputs) = J d(inputs)."""
+class LinearPart:
+    """One component linearized about the initialized state: d(dx)/dt = A dx + B du, dy = C dx + D du,
+    over its connected inputs and outputs ('component.variable'). Without Model Exchange it has no
+    states and D is its feedthrough."""
 
     component: int
-    inputs: list[int]  # value references
-    outputs: list[int]
+    states: list[str]  # the FMU's state names
     input_names: list[str]
     output_names: list[str]
-    J: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: list[int]  # value references
+    outputs: list[int]
 
 
 def _real_links(loaded: LoadedSystem):  # noqa: ANN202
     return [link for link in loaded.system.links if link.kind == "Real"]
 
 
-def feedthrough(loaded: LoadedSystem, k: int, relative: float, varying: set[str]) -> Feedthrough:
-    """Central differences of component k's connected outputs with respect to those of its connected
-    inputs whose source varies with the body's states (`varying`: 'component.variable' of sources);
-    the columns of the others are 0 (a signal that stays constant, such as a static preload or a
-    radius, is not perturbed: an FMU may refuse a value that contradicts its parameters)."""
+def _connected(loaded: LoadedSystem, k: int) -> tuple[list[tuple[int, str]], list[tuple[int, str]], dict[str, str]]:
+    """Component k's connected Real inputs and outputs (value reference, 'component.variable'), and the
+    source of each input."""
     links = _real_links(loaded)
     inputs = list(dict.fromkeys((l.target_vr, l.target_name) for l in links if l.target == k))
     outputs = list(dict.fromkeys((l.source_vr, l.source_name) for l in links if l.source == k))
-    fed_by = {l.target_name: l.source_name for l in links if l.target == k}
+    return inputs, outputs, {l.target_name: l.source_name for l in links if l.target == k}
+
+
+def feedthrough(loaded: LoadedSystem, k: int, relative: float, varying: set[str]) -> LinearPart:
+    """Central differences of component k's connected outputs with respect to those of its connected
+    inputs whose source varies with the states (`varying`: 'component.variable' of sources);
+    the columns of the others are 0 (a signal that stays constant, such as a static preload or a
+    radius, is not perturbed: an FMU may refuse a value that contradicts its parameters)."""
+    inputs, outputs, fed_by = _connected(loaded, k)
     slave, component = loaded.slaves[k], loaded.system.components[k]
     in_vrs, out_vrs = [vr for vr, _ in inputs], [vr for vr, _ in outputs]
     J = np.zeros((len(outputs), len(inputs)))
@@ -67,26 +88,64 @@ def feedthrough(loaded: LoadedSystem, k: int, relative: float, varying: set[str]
                                       f"evaluated with {name} perturbed by {h:.3g}: "
                                       f"{loaded.logs[k].last_error()}") from None
             J[:, j] = (plus - minus) / (2.0 * h)
-    return Feedthrough(k, in_vrs, out_vrs, [n for _, n in inputs], [n for _, n in outputs], J)
+    return LinearPart(k, [], [n for _, n in inputs], [n for _, n in outputs], np.zeros((0, 0)),
+                      np.zeros((0, len(inputs))), np.zeros((len(outputs), 0)), J, in_vrs, out_vrs)
 
 
-def feedthroughs(loaded: LoadedSystem, model: LinearModel, body: int, components: list[int],
-                 relative: float) -> dict[int, Feedthrough]:
-    """Every component's feedthrough, perturbing only inputs whose source moves with the body's
-    states: the body's outputs with a non-zero row of C or D, then, until nothing changes, the
-    outputs with a non-zero derivative with respect to such an input."""
+def model_exchange_part(loaded: LoadedSystem, k: int, relative: float, varying: set[str],
+                        tolerance: float = EQUILIBRIUM_TOLERANCE) -> LinearPart:
+    """Component k's A, B, C, D over its connected inputs and outputs, by central differences through
+    a Model Exchange instance at the states and inputs of its co-simulation instance (a state
+    perturbed by `relative` times the larger of its value and 1; the inputs as `feedthrough` does,
+    only those whose source varies). InputError if a state is not at rest there."""
+    component = loaded.system.components[k]
+    inputs, outputs, fed_by = _connected(loaded, k)
+    prefix = f"{component.name}."
+    instance = ModelExchangeBody(component)
+    try:
+        state_vrs = [component.variable(name).valueReference for name in instance.states]
+        x0 = np.array(loaded.slaves[k].getReal(state_vrs)) if state_vrs else np.zeros(0)
+        u0 = operating_inputs(loaded, k, instance.inputs)
+        du = np.zeros(len(u0))
+        for _, name in inputs:
+            j = instance.inputs.index(name[len(prefix):])
+            if fed_by[name] in varying:
+                du[j] = perturbations(u0[j:j + 1], np.ones(1), relative)[0]
+        jacobians = central_differences(instance, x0, u0, perturbations(x0, np.ones(len(x0)), relative), du)
+        f0, _ = instance.evaluate(x0, u0)
+    finally:
+        instance.close()
+    check_equilibrium(f0, np.zeros(len(f0), dtype=bool), instance.states, component.name, tolerance)
+    columns = [instance.inputs.index(name[len(prefix):]) for _, name in inputs]
+    rows = [instance.outputs.index(name[len(prefix):]) for _, name in outputs]
+    return LinearPart(k, instance.states, [n for _, n in inputs], [n for _, n in outputs], jacobians.A,
+                      jacobians.B[:, columns], jacobians.C[rows], jacobians.D[np.ix_(rows, columns)],
+                      [vr for vr, _ in inputs], [vr for vr, _ in outputs])
+
+
+def has_model_exchange(loaded: LoadedSystem, k: int) -> bool:
+    return loaded.system.components[k].fmu.description.modelExchange is not None
+
+
+def linear_parts(loaded: LoadedSystem, model: LinearModel, body: int, components: list[int], relative: float,
+                 tolerance: float = EQUILIBRIUM_TOLERANCE) -> dict[int, LinearPart]:
+    """Every other component's linear part, perturbing only inputs whose source moves with the
+    states: the body's outputs with a non-zero row of C or D, then, until nothing changes, the outputs
+    with a non-zero row of C or D in a part."""
     body_name = loaded.system.components[body].name
     varying = {f"{body_name}.{name}" for name, c, d in zip(model.outputs, model.C, model.D)
                if np.any(c) or np.any(d)}
     while True:
-        found = {k: feedthrough(loaded, k, relative, varying) for k in components}
-        moved = {name for f in found.values() for name, row in zip(f.output_names, f.J) if np.any(row)}
+        found = {k: (model_exchange_part(loaded, k, relative, varying, tolerance) if has_model_exchange(loaded, k)
+                     else feedthrough(loaded, k, relative, varying)) for k in components}
+        moved = {name for part in found.values() for name, c, d in zip(part.output_names, part.C, part.D)
+                 if np.any(c) or np.any(d)}
         if moved <= varying:
             return found
         varying |= moved
 
 
-def internal_dynamics(loaded: LoadedSystem, through: Feedthrough, relative: float, body: int) -> str | None:
+def internal_dynamics(loaded: LoadedSystem, through: LinearPart, relative: float, body: int) -> str | None:
     """A note if component `through.component` has internal dynamics its feedthrough misses: after a
     perturbation of the inputs it responds to, one communication step with the inputs held moves its
     outputs to the body by more than MEMORY_TOLERANCE of the largest feedthrough change. None if not.
@@ -95,14 +154,14 @@ def internal_dynamics(loaded: LoadedSystem, through: Feedthrough, relative: floa
     slave, component = loaded.slaves[k], loaded.system.components[k]
     to_body = [i for i, name in enumerate(through.output_names)
                if any(l.source == k and l.target == body and l.source_name == name for l in _real_links(loaded))]
-    responsive = [j for j in range(len(through.inputs)) if np.any(through.J[:, j])]
+    responsive = [j for j in range(len(through.inputs)) if np.any(through.D[:, j])]
     if not responsive or not to_body:
         return None
     vrs = [through.inputs[j] for j in responsive]
     u0 = np.array(slave.getReal(vrs))
     y0 = np.array(slave.getReal(through.outputs))
     du = relative * np.maximum(np.abs(u0), 1.0)
-    predicted = y0 + through.J[:, responsive] @ du
+    predicted = y0 + through.D[:, responsive] @ du
     experiment = loaded.system.config.experiment
     try:
         slave.setReal(vrs, list(u0 + du))
@@ -122,48 +181,47 @@ def internal_dynamics(loaded: LoadedSystem, through: Feedthrough, relative: floa
             f"by {100 * share:.3g} % of the largest feedthrough change")
 
 
-def closed_loop(model: LinearModel, loaded: LoadedSystem, body: int, relative: float) -> tuple[np.ndarray, list[str]]:
-    """A + B K: the body's states with every other connected component closed around it; and a note
-    for each component with internal dynamics the closure leaves out. Steps the other components
-    once (to find those dynamics): initialize `loaded` again before running it."""
+def _body_part(model: LinearModel, body: int, body_name: str) -> LinearPart:
+    qualified = [f"{body_name}.{name}" for name in model.inputs], [f"{body_name}.{name}" for name in model.outputs]
+    return LinearPart(body, model.states, *qualified, model.A, model.B, model.C, model.D, [], [])
+
+
+def closed_loop(model: LinearModel, loaded: LoadedSystem, body: int, relative: float,
+                tolerance: float = EQUILIBRIUM_TOLERANCE) -> tuple[np.ndarray, list[str], list[str]]:
+    """A_c over the body's states and those of the other components with Model Exchange, with every
+    connected component closed around the body; their names (coupled_state_names); and a note for
+    each component without Model Exchange with internal dynamics the closure leaves out. Steps those
+    components once (to find such dynamics): initialize `loaded` again before running it."""
     links = _real_links(loaded)
     components = sorted(({l.source for l in links} | {l.target for l in links}) - {body})
-    throughs = feedthroughs(loaded, model, body, components, relative)
-    # the exchanged signals: the body's outputs (y), then each other component's connected outputs (z)
+    others = linear_parts(loaded, model, body, components, relative, tolerance)
     body_name = loaded.system.components[body].name
-    slot: dict[tuple[int, str], int] = {(body, f"{body_name}.{name}"): i for i, name in enumerate(model.outputs)}
-    for k in components:
-        for name in throughs[k].output_names:
-            slot[(k, name)] = len(slot)
-    ny, n = len(model.outputs), len(slot)
-    nu = len(model.inputs)
-    # incidence: the input of (component, input name) <- factor x signal slot
-    incidence: dict[tuple[int, str], tuple[int, float]] = {}
-    for link in _real_links(loaded):
-        incidence[(link.target, link.target_name)] = (slot[(link.source, link.source_name)], link.factor)
-    # unknowns w = [signals (n), body inputs (nu)]:  signals = [C dx + D du ; J (P signals)],  du = P_u signals
-    M = np.eye(n + nu)
-    rhs = np.zeros((n + nu, len(model.states)))
-    M[:ny, n:] = -model.D
-    rhs[:ny] = model.C
-    for k in components:
-        through = throughs[k]
-        rows = [slot[(k, name)] for name in through.output_names]
-        for j, name in enumerate(through.input_names):
-            source, factor = incidence[(k, name)]
-            M[rows, source] -= factor * through.J[:, j]
-    for i, name in enumerate(model.inputs):
-        key = (body, f"{body_name}.{name}")
-        if key in incidence:
-            source, factor = incidence[key]
-            M[n + i, source] -= factor
+    parts = [_body_part(model, body, body_name)] + [others[k] for k in components]
+    # the exchanged signals (every part's outputs) and the inputs (every part's), stacked part by part
+    slot, column = {}, {}
+    for part in parts:
+        for name in part.output_names:
+            slot[(part.component, name)] = len(slot)
+        for name in part.input_names:
+            column[(part.component, name)] = len(column)
+    # signals = C x + D u,  u = F signals,  dx/dt = A x + B u
+    F = np.zeros((len(column), len(slot)))
+    for link in links:
+        if (link.target, link.target_name) in column:
+            F[column[(link.target, link.target_name)], slot[(link.source, link.source_name)]] += link.factor
+    A = scipy.linalg.block_diag(*[part.A for part in parts])
+    B = scipy.linalg.block_diag(*[part.B for part in parts])
+    C = scipy.linalg.block_diag(*[part.C for part in parts])
+    D = scipy.linalg.block_diag(*[part.D for part in parts])
     try:
-        K = np.linalg.solve(M, rhs)[n:]
+        signals = np.linalg.solve(np.eye(len(slot)) - D @ F, C)
     except np.linalg.LinAlgError:
-        raise InputError("the coupled machine's algebraic loop (the body's inputs from its states through the "
-                         "other components) is singular at the operating point") from None
-    notes = [note for note in (internal_dynamics(loaded, throughs[k], relative, body) for k in components) if note]
-    return model.A + model.B @ K, notes
+        raise InputError("the coupled machine's algebraic loop (the signals from the states through the "
+                         "components) is singular at the operating point") from None
+    notes = [note for note in (internal_dynamics(loaded, others[k], relative, body) for k in components
+                               if not has_model_exchange(loaded, k)) if note]
+    names = list(model.states) + [f"{loaded.system.components[p.component].name}.{s}" for p in parts[1:] for s in p.states]
+    return A + B @ F @ signals, names, notes
 
 
 @dataclass
@@ -186,10 +244,15 @@ class Mode:
 MODE_NAMES = {"q_z": "heave", "q_pitch": "pitch", "q_roll": "roll", "q_x": "longitudinal", "q_y": "lateral",
               "q_yaw": "yaw", "q_drive": "drive servo"}
 WHEEL_STATE_PREFIX = "q_arm_"  # a per-wheel arm angle: wheel hop
+# A mode carried first by both of these is named for the pair: on laterally compliant tires the body
+# rolls about an axis near the ground, its centre of mass swaying with the roll.
+COUPLED_NAMES = {frozenset({"q_roll", "q_y"}): "roll+sway"}
 
 
 def mode_name(states: list[str]) -> str:
     first = states[0]
+    if frozenset(states[:2]) in COUPLED_NAMES:
+        return COUPLED_NAMES[frozenset(states[:2])]
     if first.startswith(WHEEL_STATE_PREFIX):
         wheels = [s[len(WHEEL_STATE_PREFIX):] for s in states if s.startswith(WHEEL_STATE_PREFIX)]
         return "wheel hop " + "+".join(wheels)
@@ -210,11 +273,15 @@ def displacement_levers(model: LinearModel, units: dict[str, str]) -> np.ndarray
     return levers
 
 
-def modes(A: np.ndarray, model: LinearModel, units: dict[str, str]) -> list[Mode]:
-    """The eigenvalues of A, each complex pair once, in order of natural frequency, each named by
-    the position states that carry its displacement."""
+def modes(A: np.ndarray, model: LinearModel, units: dict[str, str], names: list[str] | None = None) -> list[Mode]:
+    """The eigenvalues of A (over the body's states, then those of other components, named by
+    `names`), each complex pair once, in order of natural frequency, each named by the body's position
+    states that carry its displacement (a mode that moves none of them: by the states that carry its
+    eigenvector)."""
+    names = list(model.states) if names is None else names
     eigenvalues, vectors = np.linalg.eig(A)
-    levers = displacement_levers(model, units)
+    levers = np.zeros(len(names))
+    levers[:len(model.states)] = displacement_levers(model, units)
     out = []
     for i in np.argsort(np.abs(eigenvalues), kind="stable"):
         value = complex(eigenvalues[i])
@@ -222,11 +289,12 @@ def modes(A: np.ndarray, model: LinearModel, units: dict[str, str]) -> list[Mode
             continue
         size = abs(value)
         displacement = np.abs(vectors[:, i]) * levers
+        if not displacement.max() > 0.0:
+            displacement = np.abs(vectors[:, i])
         order = [j for j in np.argsort(-displacement, kind="stable")
                  if displacement[j] >= SHAPE_SHARE * displacement.max() > 0.0]
         out.append(Mode(value, size / (2 * np.pi), value.imag / (2 * np.pi), -value.real / size if size else 0.0,
-                        [model.states[j] for j in order],
-                        [float(displacement[j] / displacement.max()) for j in order]))
+                        [names[j] for j in order], [float(displacement[j] / displacement.max()) for j in order]))
     return out
 
 

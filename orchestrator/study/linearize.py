@@ -65,8 +65,8 @@ def _value_references(component: Component, names: list[str]) -> list[int]:
 
 
 class ModelExchangeBody:
-    """A second, Model Exchange instance of the body, set up with the component's parameters: f(x, u)
-    and the outputs at (x, u)."""
+    """A second, Model Exchange instance of a component (the body, or any other with Model Exchange),
+    set up with the component's parameters: f(x, u) and the outputs at (x, u)."""
 
     def __init__(self, component: Component) -> None:
         description = component.fmu.description
@@ -197,9 +197,10 @@ def input_scales(u0: np.ndarray, units: list[str]) -> np.ndarray:
 
 def central_differences(body: ModelExchangeBody, x0: np.ndarray, u0: np.ndarray, dx: np.ndarray,
                         du: np.ndarray) -> Jacobians:
-    """A, B, C, D by central differences with perturbation dx of each state and du of each input."""
+    """A, B, C, D by central differences with perturbation dx of each state and du of each input (an
+    input with du = 0 is not perturbed: its columns of B and D are 0)."""
     nx, nu, ny = len(x0), len(u0), len(body.outputs)
-    A, B, C, D = np.empty((nx, nx)), np.empty((nx, nu)), np.empty((ny, nx)), np.empty((ny, nu))
+    A, B, C, D = np.empty((nx, nx)), np.zeros((nx, nu)), np.empty((ny, nx)), np.zeros((ny, nu))
     for j in range(nx):
         plus, minus = x0.copy(), x0.copy()
         plus[j] += dx[j]
@@ -208,6 +209,8 @@ def central_differences(body: ModelExchangeBody, x0: np.ndarray, u0: np.ndarray,
         A[:, j] = (f_plus - f_minus) / (plus[j] - minus[j])
         C[:, j] = (y_plus - y_minus) / (plus[j] - minus[j])
     for j in range(nu):
+        if du[j] == 0.0:
+            continue
         plus, minus = u0.copy(), u0.copy()
         plus[j] += du[j]
         minus[j] -= du[j]

@@ -49,16 +49,17 @@ def _check_writable(paths: list[Path], force: bool) -> None:
 
 def linearize_config(config: str | Path, overrides: list[str] | None = None, component: str | None = None,
                      tolerance: float = EQUILIBRIUM_TOLERANCE) -> tuple[BodyLinearization, np.ndarray, list[Mode],
-                                                                        list[str]]:
-    """The body's linearization, the coupled A, its modes and the names of the components closed
-    around the body; InputError for bad input."""
+                                                                        list[str], list[str]]:
+    """The body's linearization, the coupled A, its modes, the names of the components closed around
+    the body and the names of the coupled A's states (the body's, then 'component.state' of the other
+    components with Model Exchange); InputError for bad input."""
     prepared = prepare(config, overrides)
     k = body_component(prepared.system, component)
     loaded = LoadedSystem(prepared.system)
     try:
         loaded.initialize()
         result = linearize_body(loaded, k, tolerance)
-        coupled, notes = closed_loop(result.model, loaded, k, result.study.chosen)
+        coupled, names, notes = closed_loop(result.model, loaded, k, result.study.chosen, tolerance)
     finally:
         loaded.close()
     if notes:
@@ -68,7 +69,7 @@ def linearize_config(config: str | Path, overrides: list[str] | None = None, com
     body = prepared.system.components[k]
     units = {v.name: v.unit or "" for v in body.fmu.description.modelVariables}
     closed = [c.name for i, c in enumerate(prepared.system.components) if i != k]
-    return result, coupled, modes(coupled, result.model, units), closed
+    return result, coupled, modes(coupled, result.model, units, names), closed, names
 
 
 def linearize_to_file(config: str | Path, overrides: list[str] | None, out: Path | None, force: bool = False,
@@ -77,7 +78,7 @@ def linearize_to_file(config: str | Path, overrides: list[str] | None, out: Path
     """The `cosim linearize` command: 0, or InputError (nothing written)."""
     out = Path(out) if out is not None else default_out(config)
     _check_writable([out, modes_path(out)], force)
-    result, coupled, found, closed = linearize_config(config, overrides, component, tolerance)
+    result, coupled, found, closed, names = linearize_config(config, overrides, component, tolerance)
     model = result.model
     table = mode_lines(found)
     model.comments += ["", "coupled machine (body closed through " + ", ".join(closed) + "), modes:"] + table
@@ -87,7 +88,7 @@ def linearize_to_file(config: str | Path, overrides: list[str] | None, out: Path
               "step_study": {"chosen": result.study.chosen,
                              "rows": [{"step": r.step, "change_A": r.change_A, "change_B": r.change_B,
                                        "change_C": r.change_C, "change_D": r.change_D} for r in result.study.rows]},
-              "states": model.states, "A_coupled": coupled.tolist(), "modes": [_mode_record(m) for m in found]}
+              "states": names, "A_coupled": coupled.tolist(), "modes": [_mode_record(m) for m in found]}
     text = json.dumps(record, indent=1, allow_nan=True).replace("NaN", "null")
     modes_path(out).write_text(text + "\n", encoding="utf-8")
     print(f"{model.model}: {len(model.states)} states, {len(model.inputs)} inputs, {len(model.outputs)} outputs; "
