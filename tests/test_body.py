@@ -88,7 +88,7 @@ def compile_lib(outdir):
     lib.body_create.argtypes = [P, ctypes.c_int, ctypes.c_char_p, ctypes.c_size_t]
     lib.body_destroy.argtypes = [ctypes.c_void_p]
     lib.body_initial_state.argtypes = [ctypes.c_void_p, P]
-    lib.body_static_forces.argtypes = [ctypes.c_void_p, P, P]
+    lib.body_static_inputs.argtypes = [ctypes.c_void_p, P]
     lib.body_derivatives.argtypes = [ctypes.c_void_p, P, P, P, P]
     lib.body_rk4_step.argtypes = [ctypes.c_void_p, P, P, ctypes.c_double, ctypes.c_int, P]
     lib.body_outputs.argtypes = [ctypes.c_void_p, P, P, P]
@@ -126,15 +126,14 @@ class Body:
         return x
 
     def static_forces(self):
-        w, f = np.zeros(NW), np.zeros(NW)
-        self.lib.body_static_forces(self.h, _p(w), _p(f))
-        return w, f
+        """The static tire loads and actuator forces (N)."""
+        u = self.static_inputs()
+        return u[18:24].copy(), u[0:6].copy()
 
     def static_inputs(self):
-        w, f = self.static_forces()
+        """The inputs of the static equilibrium: actuator forces, tire loads, rolling resistance."""
         u = np.zeros(NINPUT)
-        u[0:6] = f
-        u[18:24] = w
+        self.lib.body_static_inputs(self.h, _p(u))
         return u
 
     def derivatives(self, x, u):
@@ -553,3 +552,21 @@ def test_fmu_rejects_a_negative_mass_naming_it(fmus, tmp_path):
         assert "chassis_mass" in log.last_error() and "-100" in log.last_error()
     finally:
         slave.freeInstance()
+
+
+def test_the_first_row_of_a_run_at_travel_speed_reads_no_acceleration(fmus):
+    """At the travel speed the equilibrium holds the tires' rolling resistance against the drive
+    servo's integral: the set-up's accelerations (row 0 of a run) are 0, like every later row of a
+    flat start, not the servo's unbalanced push (0.42 m/s2 forward at the seat)."""
+    from orchestrator.config.schema import read_run_config
+    from orchestrator.master import Simulator
+    from orchestrator.system import build_system
+
+    config, loaded = read_run_config(ROOT / "configs" / "runs" / "static_flat.yaml",
+                                     ["components.body.parameters.speed=1.0", "experiment.stop=0.01",
+                                      "record.signals=[body.seat_a*, body.hub_az_*]"])
+    with Simulator(build_system(config, loaded)) as simulator:
+        frame = simulator.run().frame()
+    accelerations = [c for c in frame.columns if c.startswith(("body.seat_a", "body.hub_az_"))]
+    assert len(accelerations) == 9
+    assert np.abs(frame[accelerations].to_numpy()).max() < 1e-6  # m/s2, every row from the first

@@ -1035,8 +1035,11 @@ void body_initial_state(const BodyModel *model, double *state)
     memcpy(state, model->state0, sizeof model->state0);
 }
 
-void body_static_forces(const BodyModel *model, double *tire_fz, double *act_force)
+void body_static_inputs(const BodyModel *model, double *inputs)
 {
-    memcpy(tire_fz, model->tire_fz_static, sizeof model->tire_fz_static);
-    memcpy(act_force, model->act_force_static, sizeof model->act_force_static);
+    double share = rolling_share(model);
+    memset(inputs, 0, sizeof(double) * BODY_NINPUT);
+    memcpy(inputs, model->act_force_static, sizeof model->act_force_static);
+    memcpy(inputs + 3 * NW, model->tire_fz_static, sizeof model->tire_fz_static);
+    for (int w = 0; w < NW; w++) inputs[NW + w] = -share * model->tire_fz_static[w];
 }

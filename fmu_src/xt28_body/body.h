@@ -93,8 +93,10 @@ void body_destroy(BodyModel *model);
 
 /** Initial state (BODY_NSTATE): static equilibrium plus the init_* velocities. */
 void body_initial_state(const BodyModel *model, double *state);
-/** Static equilibrium tire loads W_i (N, 6) and actuator forces (N, 6). */
-void body_static_forces(const BodyModel *model, double *tire_fz, double *act_force);
+/** The inputs (BODY_NINPUT) of the static equilibrium: the actuator forces, the tire loads W_i and,
+ *  at the travel speed, the tires' rolling resistance against it (which the drive servo's integral
+ *  state holds), the rest zero. */
+void body_static_inputs(const BodyModel *model, double *inputs);
 
 /**
  * dstate = f(state, inputs).  accel (BODY_NACCEL doubles, may be NULL) receives the seat

@@ -147,7 +147,7 @@ static fmi2Status evaluate_derivatives(ModelInstance *m, const double *inputs)
 
 fmi2Status model_setup(ModelInstance *m)
 {
-    double values[BP_COUNT], state[BODY_NSTATE], inputs[BODY_NINPUT] = {0};
+    double values[BP_COUNT], state[BODY_NSTATE], inputs[BODY_NINPUT];
     char err[BODY_ERRLEN];
     BodyPriv *priv;
     model_cleanup(m);
@@ -166,7 +166,7 @@ fmi2Status model_setup(ModelInstance *m)
     m->priv = priv;
     body_initial_state(priv->body, state);
     write_state(m, state);
-    body_static_forces(priv->body, inputs + 3 * N_WHEELS, inputs);
+    body_static_inputs(priv->body, inputs);
     if (evaluate_derivatives(m, inputs) != fmi2OK) return fmi2Error;
     write_outputs(m);
     return fmi2OK;
