@@ -408,3 +408,32 @@ def test_a_file_that_does_not_match_is_refused_with_exit_2(linear_fmu, interface
     assert len(message) == 1 and "Traceback" not in result.stderr
     for part in expected:
         assert part in message[0], (part, message[0])
+
+
+def test_at_small_amplitude_the_linear_body_agrees_with_the_non_linear_one(fmus, tmp_path):
+    """ISO 8608 class A at 0.5 m/s (the point tire, passive suspension), 30 s: the body linearized at
+    0.5 m/s (cosim linearize) and the non-linear body give the same seat accelerations and tire
+    forces within 2 % RMS of the non-linear signal (measured: about 0.1 %)."""
+    import pandas as pd
+
+    from orchestrator.cli import main
+
+    settings = ["components.body.parameters.speed=0.5", "components.road.parameters.iso_class=A",
+                "experiment.stop=30", "record.signals=[body.seat_a*, tire.tire_fz_*]"]
+    model = tmp_path / "speed_0.5.txt"
+    assert main(["linearize", str(ROOT / "configs" / "runs" / "static_flat.yaml"), "--set", settings[0],
+                 "--out", str(model)]) == 0
+    frames = {}
+    for body, extra in (("non-linear", []), ("linear", [f"components.body.fmu={fmus[LINEAR]}",
+                                                         f"components.body.parameters.matrices={model}"])):
+        out = tmp_path / body
+        args = [a for s in [*settings, *extra] for a in ("--set", s)]
+        assert main(["run", str(ROOT / "configs" / "runs" / "passive_iso_f.yaml"), *args, "--out", str(out)]) == 0
+        frames[body] = pd.read_parquet(out / "timeseries.parquet")
+    reference, linear = frames["non-linear"], frames["linear"]
+    signals = [c for c in reference.columns if c.startswith(("body.seat_a", "tire.tire_fz_"))]
+    assert len(signals) == 9
+    for name in signals:
+        signal = reference[name] - (reference[name].mean() if name.startswith("tire.") else 0.0)
+        error = np.sqrt(((linear[name] - reference[name]) ** 2).mean()) / np.sqrt((signal ** 2).mean())
+        assert error < 0.02, (name, error)
