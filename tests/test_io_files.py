@@ -152,3 +152,39 @@ def test_an_input_file_value_a_typed_input_cannot_take_is_bad_input(fmus, tmp_pa
     error = capsys.readouterr().err
     assert f"bad.csv: column '{column}'" in error and expected in error and "Traceback" not in error
     assert not (tmp_path / "out").exists()
+
+
+def _long_field(folder) -> str:  # noqa: ANN001
+    (folder / "drive.csv").write_text("time,probe.u\n0," + "1" * 200_000 + "\n")
+    return "drive.csv"
+
+
+def _link_loop(folder) -> str:  # noqa: ANN001
+    (folder / "loop").symlink_to("loop")
+    return "loop/drive.csv"
+
+
+def _dangling(folder) -> str:  # noqa: ANN001
+    (folder / "drive.csv").symlink_to(folder / "nothing.csv")
+    return "drive.csv"
+
+
+@pytest.mark.parametrize("make, expected", [
+    (_long_field, "drive.csv: line 2: field larger than field limit (131072); expected a CSV time series of numbers"),
+    (_link_loop, "loop/drive.csv: a loop of symbolic links; expected a CSV time series"),
+    (_dangling, "drive.csv: a symbolic link to nothing; expected a CSV time series"),
+])
+def test_an_input_file_no_csv_reader_can_read_is_bad_input(fmus, tmp_path, capsys, make, expected):
+    """Python's csv refuses fields beyond 131 072 characters, and a path through a loop of links
+    resolves nowhere: each is bad input naming the file, not an internal error."""
+    path = tmp_path / make(tmp_path)
+    assert main(["run", PROBE, "--out", str(tmp_path / "out"), "--set", f"inputs.file={path}"]) == 2
+    error = capsys.readouterr().err
+    assert expected in error and "internal error" not in error and "Traceback" not in error
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_configuration_through_a_loop_of_links_is_bad_input(tmp_path, capsys):
+    (tmp_path / "loop").symlink_to("loop")
+    assert main(["run", str(tmp_path / "loop" / "run.yaml"), "--out", str(tmp_path / "out")]) == 2
+    assert "loop/run.yaml: a loop of symbolic links; expected a YAML configuration file" in capsys.readouterr().err

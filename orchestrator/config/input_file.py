@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.errors import InputError
+from orchestrator.paths import why_missing
 
 MAX_INPUT_BYTES = 256 * 2**20
 _COLUMN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\..+$")
@@ -58,7 +59,9 @@ def read_input_file(path: Path, where: str) -> InputTable:
     """The checked samples of the CSV file `path`; `where` names the configuration key that gave it."""
     try:
         if not path.is_file():
-            raise InputError(f"{where}: {path}: input file not found" if not path.exists() else
+            reason = why_missing(path) if not path.exists() else ""
+            raise InputError(f"{where}: {path}: input file not found" if reason == "not found" else
+                             f"{where}: {path}: {reason}; expected a CSV time series" if reason else
                              f"{where}: {path}: not a regular file; expected a CSV time series")
         if path.stat().st_size > MAX_INPUT_BYTES:
             raise InputError(f"{where}: {path}: {path.stat().st_size / 2**20:.0f} MiB; an input file is at most "
@@ -68,7 +71,12 @@ def read_input_file(path: Path, where: str) -> InputTable:
         raise InputError(f"{where}: {path}: not UTF-8 text (byte {e.start}); expected a CSV time series") from None
     except OSError as e:
         raise InputError(f"{where}: {path}: cannot read ({e.strerror})") from None
-    rows = [row for row in csv.reader(text.splitlines()) if row and any(cell.strip() for cell in row)]
+    reader = csv.reader(text.splitlines())
+    try:
+        rows = [row for row in reader if row and any(cell.strip() for cell in row)]
+    except csv.Error as e:  # a field beyond csv's limit (131 072 characters), a NUL byte
+        raise InputError(f"{where}: {path}: line {reader.line_num}: {e}; expected a CSV time series of numbers") \
+            from None
     if len(rows) < 2:
         raise InputError(f"{path}: expected a header row (time,component.variable,...) and at least one row of "
                          "samples")

@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 
 from orchestrator.errors import InputError, did_you_mean, reading, shown
+from orchestrator.paths import absolute, why_missing
 
 Origins = dict[tuple[str, ...], str]
 Locations = dict[tuple[str, ...], tuple[str, ...]]
@@ -175,8 +176,8 @@ def _read_yaml_mapping(path: Path, what: str, budget: _ReadBudget) -> tuple[dict
     """`read_yaml_mapping`, and the number of values read; the bytes and values count against
     `budget` (InputError when it is spent)."""
     try:
-        if path.is_symlink() and not path.exists():
-            raise InputError(f"{path}: a symbolic link to nothing (or a loop of links)")
+        if not path.exists() and why_missing(path) != "not found":
+            raise InputError(f"{path}: {why_missing(path)}; expected a YAML {what}")
         if not path.is_file():
             raise InputError(f"{path}: {what} not found" if not path.exists() else
                              f"{path}: not a regular file; expected a YAML {what}")
@@ -259,10 +260,10 @@ def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
         standing = slope_test["standing"]
         for name, value in standing.items():
             if isinstance(value, str) and value.startswith(("./", "../")):
-                standing[name] = str((base / value).resolve())
+                standing[name] = str(absolute(base / value))
     inputs = data.get("inputs")
     if isinstance(inputs, dict) and isinstance(inputs.get("file"), str):
-        inputs["file"] = str((base / inputs["file"]).resolve())
+        inputs["file"] = str(absolute(base / inputs["file"]))
     components = data.get("components")
     if not isinstance(components, dict):
         return
@@ -271,12 +272,12 @@ def _absolutize_paths(data: dict[str, Any], base: Path) -> None:
             continue
         if isinstance(component.get("fmu"), str):
             fmu = Path(component["fmu"])
-            component["fmu"] = str(fmu if fmu.is_absolute() else (base / fmu).resolve())
+            component["fmu"] = str(fmu if fmu.is_absolute() else absolute(base / fmu))
         parameters = component.get("parameters")
         if isinstance(parameters, dict):
             for name, value in parameters.items():
                 if isinstance(value, str) and value.startswith(("./", "../")):
-                    parameters[name] = str((base / value).resolve())
+                    parameters[name] = str(absolute(base / value))
 
 
 # Lists that an including file extends instead of replacing: a controller's wiring adds its sensor
@@ -355,8 +356,8 @@ def _load_file(path: Path, stack: tuple[Path, ...], budget: _ReadBudget) -> tupl
     paths that differ in the files that wrote them; every file read counts against `budget`."""
     try:
         path = path.resolve()
-    except (OSError, RuntimeError) as e:  # a symbolic-link loop
-        raise InputError(f"{path}: cannot resolve the path ({e})") from None
+    except (OSError, RuntimeError):  # a symbolic-link loop
+        raise InputError(f"{path}: {why_missing(path)}; expected a YAML configuration file") from None
     if len(stack) >= MAX_INCLUDE_DEPTH:
         raise InputError(f"{stack[-1]}: include: more than {MAX_INCLUDE_DEPTH} levels of includes")
     if path in stack:
@@ -380,7 +381,7 @@ def _load_file(path: Path, stack: tuple[Path, ...], budget: _ReadBudget) -> tupl
     for include in includes:
         target = path.parent / include
         if not target.exists() and not target.is_symlink():
-            raise InputError(f"{path}: include: '{include}': configuration file not found ({target.resolve()})")
+            raise InputError(f"{path}: include: '{include}': configuration file not found ({absolute(target)})")
         included, included_origins, included_locations = _load_file(target, stack + (path,), budget)
         _merge(merged, included, (included_origins, included_locations), origins, locations)
     _merge(merged, data, str(path), origins, locations)
@@ -450,7 +451,7 @@ def load_config(path: Path | str, overrides: list[str] | None = None) -> LoadedC
     """Read `path` with its includes, then apply the `--set` overrides in order."""
     path = Path(path)
     data, origins, locations = _load_file(path, (), _ReadBudget())
-    config = LoadedConfig(data, path.resolve(), origins, locations)
+    config = LoadedConfig(data, absolute(path), origins, locations)
     for override in overrides or []:
         apply_override(config, override)
     return config

@@ -22,6 +22,7 @@ from pathlib import Path, PurePosixPath
 from fmpy.model_description import ModelDescription
 
 from orchestrator.errors import InputError, reading
+from orchestrator.paths import why_missing
 from orchestrator.folders import process_alive
 from orchestrator.fmu.binaries import platform_folder, shared_library_suffix
 from orchestrator.fmu.description import co_simulation_identifier, read_description
@@ -47,10 +48,10 @@ def _check_member(fmu: Path, info: zipfile.ZipInfo) -> None:
 def refuse_unless_regular_file(path: Path, what: str, missing_hint: str = "") -> None:
     """InputError unless `path` is a regular file (or a link to one): a folder, a named pipe or a
     device is named as such. `what` is 'FMU file' or 'SSP file'; `missing_hint` follows 'not found'."""
-    if path.is_symlink() and not path.exists():
-        raise InputError(f"{path}: a symbolic link to nothing (or a loop of links), not an {what}")
     if not path.exists():
-        raise InputError(f"{path}: {what} not found{missing_hint}")
+        reason = why_missing(path)
+        raise InputError(f"{path}: {what} not found{missing_hint}" if reason == "not found" else
+                         f"{path}: {reason}, not an {what}")
     if path.is_dir():
         raise InputError(f"{path}: is a folder, not an {what} (a zip archive)")
     if not path.is_file():
