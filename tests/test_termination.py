@@ -155,3 +155,29 @@ def test_a_single_fmu_parameter_misspelt_is_bad_input_with_the_nearest_name(fmus
     assert "end_probe.fmu has no parameter 'end_att' (did you mean 'end_at'?)" in capsys.readouterr().err
     assert not out.exists()
     shutil.rmtree(out, ignore_errors=True)
+
+
+def _end_probe_ending_at(start: float, folder: Path) -> Path:
+    """The end_probe fixture built with `end_at` starting at `start` s (a simulator that validate's
+    ten 1 ms steps reach), as another tool would ship it."""
+    from orchestrator.fmu.binaries import find_compiler
+    from orchestrator.fmu.build import build_model
+    from tests.fixture_paths import FIXTURE_FMU_SRC
+
+    source = folder / "src" / "end_probe"
+    shutil.copytree(FIXTURE_FMU_SRC / "end_probe", source)
+    table = source / "model.yaml"
+    table.write_text(table.read_text().replace("{name: end_at, type: Real, causality: parameter, unit: s, start: 1.0",
+                                               f"{{name: end_at, type: Real, causality: parameter, unit: s, start: {start}"))
+    return build_model(source, folder / "fmus", find_compiler(), work_dir=folder / "build").path
+
+
+@pytest.mark.parametrize("end_at", [0.0045, 0.0])
+def test_validate_passes_an_fmu_that_ends_the_simulation_within_its_trial_steps(fmus, tmp_path, capsys, end_at):
+    """fmi2Discard with fmi2Terminated true is a normal end, for `cosim validate` as for `cosim run`."""
+    fmu = _end_probe_ending_at(end_at, tmp_path)
+    assert main(["validate", str(fmu)]) == 0, capsys.readouterr()
+    assert "ok   end_probe.fmu" in capsys.readouterr().out
+    assert main(["run", str(fmu), "--set", "experiment.stop=0.01", "--set", "experiment.step=0.001",
+                 "--out", str(tmp_path / "out")]) == 0
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["status"] == "terminated"

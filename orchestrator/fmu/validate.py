@@ -1,7 +1,9 @@
 """Check that an FMU is valid and runs, in two parts. `description_problems`: its model description
 read and checked as for a run, then fmpy's schema and model-structure validation (Python only, no
 FMU code). `trial_run_problems`: a real load with fmpy's FMU2Slave (which catches a missing exported
-symbol that the XML check cannot), instantiate, initialize, ten steps, terminate; this runs the
+symbol that the XML check cannot), instantiate, initialize, ten steps (fewer if the FMU ends the
+simulation as FMI allows: fmi2Discard and fmi2Terminated, which `cosim run` takes as a normal end),
+reading its outputs of every type after initialization and at the end, terminate; this runs the
 FMU's code, so `cosim validate` calls it in a child process (`master.isolated.call_isolated`).
 
 What `cosim run` refuses before it loads an FMU (the file, the archive, FMI 2.0, the binary for
@@ -13,7 +15,8 @@ import math
 from pathlib import Path
 from typing import Callable
 
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2Terminated
 from fmpy.validation import validate_fmu as fmpy_validate_fmu
 
 from orchestrator.errors import InputError
@@ -64,15 +67,17 @@ def _run_ten_steps(fmu: UnpackedFmu, say: Callable[[str], None]) -> list[str]:
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
         slave.exitInitializationMode()
-        say("calling fmi2GetReal on its outputs after initialization")
+        say("calling fmi2Get* on its outputs after initialization")
         problems = _check_outputs(slave, description, "after initialization")
-        time = 0.0
-        for _ in range(VALIDATION_STEPS):
+        time, steps = 0.0, 0
+        while steps < VALIDATION_STEPS:
             say(f"calling fmi2DoStep from t = {time:.6g} s")
-            slave.doStep(currentCommunicationPoint=time, communicationStepSize=VALIDATION_STEP_SIZE)
+            if not _step(slave, time, say):
+                break  # the FMU ended the simulation: a normal end
             time += VALIDATION_STEP_SIZE
-        say(f"calling fmi2GetReal on its outputs after {VALIDATION_STEPS} steps")
-        problems += _check_outputs(slave, description, f"after {VALIDATION_STEPS} steps")
+            steps += 1
+        say(f"calling fmi2Get* on its outputs after {steps} steps")
+        problems += _check_outputs(slave, description, f"after {steps} steps")
         say("calling fmi2Terminate")
         slave.terminate()
         return problems
@@ -87,7 +92,33 @@ def _run_ten_steps(fmu: UnpackedFmu, say: Callable[[str], None]) -> list[str]:
                 slave.freeLibrary()
 
 
+def _step(slave: FMU2Slave, time: float, say: Callable[[str], None]) -> bool:
+    """One step from `time` (s); False when the FMU answered fmi2Discard and reports fmi2Terminated
+    (it ended the simulation); any other failure raises."""
+    try:
+        slave.doStep(currentCommunicationPoint=time, communicationStepSize=VALIDATION_STEP_SIZE)
+        return True
+    except FMICallException as e:
+        if e.status != fmi2Discard:
+            raise
+        say(f"calling fmi2GetBooleanStatus(fmi2Terminated) after fmi2Discard from t = {time:.6g} s")
+        try:
+            ended = slave.getBooleanStatus(fmi2Terminated)
+        except Exception:  # noqa: BLE001 (an FMU that cannot say has not ended the simulation)
+            ended = False
+        if not ended:
+            raise
+        return False
+
+
 def _check_outputs(slave: FMU2Slave, description, when: str) -> list[str]:  # noqa: ANN001
-    reals = [v for v in description.modelVariables if v.causality == "output" and v.type == "Real"]
+    """Every output read with its type's fmi2Get* (as a run reads them); the Real ones must be finite."""
+    outputs = [v for v in description.modelVariables if v.causality == "output"]
+    reals = [v for v in outputs if v.type == "Real"]
     values = slave.getReal([v.valueReference for v in reals]) if reals else []
+    for kind, get in (("Integer", slave.getInteger), ("Enumeration", slave.getInteger),
+                      ("Boolean", slave.getBoolean), ("String", slave.getString)):
+        references = [v.valueReference for v in outputs if v.type == kind]
+        if references:
+            get(references)
     return [f"output '{v.name}' is {value} {when}" for v, value in zip(reals, values) if not math.isfinite(value)]
