@@ -199,3 +199,25 @@ def test_the_string_table_is_sized_for_the_slots_the_layout_gives_strings(fmus):
     layout = signal_layout(system)
     assert {layout.slots[slot] for slot in layout.string_slots} == system.string_outputs() == {
         "a.label", "b.label", "a.label_echo", "b.label_echo"}
+
+
+@pytest.mark.parametrize("value, message", [
+    ("9", "9 is not an item of shiftType (Enumeration parameter; items low=1, mid=2, high=3)"),
+    ("0", "0 is not an item of shiftType"),
+    ("mdi", "'mdi' is not an item of the enumeration (Enumeration parameter; items low=1, mid=2, high=3) "
+            "(did you mean 'mid'?)"),
+    ("1.5", "1.5 is not an item of the enumeration"),
+    ("true", "True is not an item of the enumeration"),
+])
+def test_an_enumeration_parameter_takes_only_its_items(fmus, tmp_path, capsys, value, message):
+    assert main(["run", str(CONFIG), "--set", f"components.a.parameters.shift={value}",
+                 "--out", str(tmp_path / "out")]) == 2
+    assert f"components.a.parameters.shift: {message}" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_enumeration_parameter_is_set_by_item_name_or_value(fmus):
+    """shift = high (3) and shift = 3 give the same phases: 1 + (k + 2) mod 3."""
+    by_name, by_value = run("native", "gauss-seidel", "components.a.parameters.shift=high"), \
+        run("native", "gauss-seidel", "components.a.parameters.shift=3")
+    assert by_name.frame()["a.phase"].tolist() == by_value.frame()["a.phase"].tolist() == list(1 + (ROWS + 2) % 3)

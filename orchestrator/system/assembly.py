@@ -116,6 +116,25 @@ def _reads_as_number(text: str) -> bool:
     return True
 
 
+def _enumeration_value(variable: Any, value: Any, where: str) -> int:  # noqa: ANN401 (fmpy ScalarVariable)
+    """The value an Enumeration parameter takes: one of its type's items, by value or by name."""
+    items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", None) or []}
+    listed = ", ".join(f"{name}={number}" for name, number in items.items())
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, str) and value in items:
+        return items[value]
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(f"{where}: {_not_a('an item of the enumeration', value)} (Enumeration parameter; items "
+                         f"{listed}){did_you_mean(str(value), items) if isinstance(value, str) else ''}")
+    if items and value not in items.values():
+        raise InputError(f"{where}: {value} is not an item of {variable.declaredType.name} (Enumeration "
+                         f"parameter; items {listed})")
+    if not -2**31 <= value < 2**31:
+        raise InputError(f"{where}: {value} does not fit an FMI Integer (-2147483648 to 2147483647)")
+    return value
+
+
 def _check_parameter(component: Component, name: str, value: Any, where: str) -> Any:
     variables = component.fmu.variables
     parameters = [v.name for v in variables.values() if v.causality == "parameter"]
@@ -128,7 +147,9 @@ def _check_parameter(component: Component, name: str, value: Any, where: str) ->
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f"{where}: {_not_a('a number', value)} (Real parameter, unit {variable.unit})")
         value = float(value)
-    elif kind in ("Integer", "Enumeration"):
+    elif kind == "Enumeration":
+        value = _enumeration_value(variable, value, where)
+    elif kind == "Integer":
         if isinstance(value, float) and value.is_integer():  # 2e5, as a number config key reads it
             value = int(value)
         if isinstance(value, bool) or not isinstance(value, int):
@@ -150,7 +171,7 @@ def _check_parameter(component: Component, name: str, value: Any, where: str) ->
         if value and os.path.exists(value) and not os.path.isfile(value):  # an FMU would block on a FIFO
             raise InputError(f"{where}: '{value}' is not a regular file (a folder, a device or a pipe); "
                              "expected a data file")
-    if kind in ("Real", "Integer"):
+    if kind in ("Real", "Integer", "Enumeration"):
         low = float(variable.min) if variable.min is not None else None
         high = float(variable.max) if variable.max is not None else None
         if (low is not None and value < low) or (high is not None and value > high):
