@@ -234,8 +234,14 @@ def run_to_folder(config_path: str | Path, overrides: list[str] | None, out: Pat
 
 def write_csv(frame: pd.DataFrame, path: Path) -> None:
     """The series as CSV: a header `time,component.variable,...`, one row per sample, each number
-    written so that it reads back to the same double."""
-    frame.to_csv(path, index=False, float_format=None, lineterminator="\n")
+    written so that it reads back to the same double (Arrow's writer: the shortest text that does;
+    ten times faster than pandas', which matters for a run of millions of rows), a Boolean as
+    true/false, a String quoted where it must be."""
+    import pyarrow as pa
+    import pyarrow.csv as arrow_csv
+
+    arrow_csv.write_csv(pa.Table.from_pandas(frame, preserve_index=False), path,
+                        arrow_csv.WriteOptions(quoting_style="needed"))
 
 
 def _simulate(prepared: PreparedRun, master: str, interrupt: InterruptFlag) -> tuple[RunResult, float]:
