@@ -437,3 +437,17 @@ def test_at_small_amplitude_the_linear_body_agrees_with_the_non_linear_one(fmus,
         signal = reference[name] - (reference[name].mean() if name.startswith("tire.") else 0.0)
         error = np.sqrt(((linear[name] - reference[name]) ** 2).mean()) / np.sqrt((signal ** 2).mean())
         assert error < 0.02, (name, error)
+
+
+def test_two_shipped_models_at_the_run_s_parameters_are_refused(linear_fmu, tmp_path):
+    """Which of two would hold would be a matter of listing order: the run must name one."""
+    copy = tmp_path / f"{LINEAR}.fmu"
+    shutil.copy(linear_fmu, copy)
+    with zipfile.ZipFile(copy) as zf:
+        shipped = zf.read("resources/speed_iso.txt")
+    with zipfile.ZipFile(copy, "a") as zf:
+        zf.writestr("resources/speed_iso_again.txt", shipped)
+    result = cosim("run", str(copy), "--set", "experiment.stop=0.1", "--out", str(tmp_path / "out"))
+    assert result.returncode == 2 and "two linear models in the FMU's resources/ were linearized at this run's " \
+                                      "parameters" in result.stderr, result.stderr
+    assert not (tmp_path / "out").exists()
