@@ -230,8 +230,8 @@ def leave(x):
     sys.exit(0)
 
 
-def nan(x):
-    return np.array([np.nan, np.nan])
+def nan(x):  # finite at the lower bounds, which are checked before the workers start
+    return np.array([np.nan, np.nan]) if x.any() else np.array([0.0, 1.0])
 
 
 def fails_above_half(x):
@@ -240,7 +240,7 @@ def fails_above_half(x):
     return np.array([x[0], 1.0 - x[0] + x[1]])
 
 
-if multiprocessing.parent_process() is not None and os.environ.get("END_WORKERS_ON_IMPORT"):
+if multiprocessing.current_process().name.startswith("cosim-worker") and os.environ.get("END_WORKERS_ON_IMPORT"):
     os._exit(0)  # as an FMU that calls exit() when its library is loaded
 '''
 

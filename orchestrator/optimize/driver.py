@@ -33,7 +33,7 @@ from orchestrator.errors import InputError, SimulationError
 from orchestrator.folders import LOCK_NAME, FolderLock, refuse_unsafe_entries, refuse_unusable_folder
 from orchestrator.optimize.evaluation_archive import Archive, design_key
 from orchestrator.optimize.bundle import BaseRun, pack
-from orchestrator.optimize.evaluation import FunctionEvaluator, build_base_system, check_design_targets
+from orchestrator.optimize.evaluation import build_base_system, check_design_targets, check_function_problem
 from orchestrator.optimize.session import (Checkpoint, HypervolumeStall, MaxGenerations, Outputs, Progress, Session,
                                            Stopped)
 from orchestrator.optimize.session import run as run_session
@@ -301,7 +301,7 @@ def run_optimization(config_path: str | Path, overrides: list[str] | None, out: 
     check_function_allowed(config, loaded.origin(("function",)), allow_code)
     base_data, base = None, None
     if config.function:
-        FunctionEvaluator(config).check_names()
+        check_function_problem(config)
     if config.base:
         base = BaseRun.load(config)
         system = build_base_system(base)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import numbers
 import os
 import socket
 import time
@@ -18,8 +19,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from orchestrator.errors import CosimError, InputError, did_you_mean
+from orchestrator.errors import CosimError, InputError, did_you_mean, shown
 from orchestrator.master import Simulator
+from orchestrator.master.isolated import call_isolated
 from orchestrator.metrics.run_metrics import METRIC_NAMES, check_before_run
 from orchestrator.metrics.run_metrics import evaluate as evaluate_metrics
 from orchestrator.metrics.run_metrics import preload as preload_metrics
@@ -213,7 +215,29 @@ class FunctionError(CosimError):
 
 
 class WrongAnswer(ValueError):
-    """The problem function's answer is not one value per objective."""
+    """The problem function's answer is not one number per objective (and constraint); `key`: the
+    config key it contradicts ('objectives' for a count, 'function' for a value that is no number)."""
+
+    def __init__(self, message: str, key: str = "objectives") -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def is_real_number(value: object) -> bool:
+    """An int or float (numpy's too); a bool is not taken as a number (an objective of True or
+    False is a comparison returned by mistake), nor is text such as '1.0'."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def shown_answer(value: object) -> str:
+    """A value the function answered, as a message quotes it (an int too large for a float by its
+    size: Python refuses to print one of more than 4300 digits)."""
+    if isinstance(value, int) and value.bit_length() > 256:
+        return f"an int of {value.bit_length():,} bits (too large for a float)"
+    try:
+        return shown(value)
+    except Exception:  # noqa: BLE001 (its own __repr__ fails)
+        return f"a {type(value).__name__}"
 
 
 class FunctionEvaluator:
@@ -235,39 +259,117 @@ class FunctionEvaluator:
         self.function: Callable = function
 
     def metrics(self, x: np.ndarray) -> dict[str, Any]:
+        """The function's answer at `x` as metric name -> value; WrongAnswer unless it gives a number
+        for each objective (a dict may name more metrics, the constraints' among them)."""
         try:
             values = self.function(np.asarray(x, dtype=float))
         except SystemExit as e:
             raise FunctionError(f"{self.config.function} called sys.exit({repr(e.code)[:50]})") from None
         if isinstance(values, dict):
-            return values
-        values = np.atleast_1d(values)
-        if values.ndim != 1 or len(values) != len(self.config.objectives):
-            raise WrongAnswer(f"function {self.config.function} returned {values.size} values for the "
-                             f"{len(self.config.objectives)} objectives {', '.join(self.config.objectives)}")
-        return {name: float(v) for name, v in zip(self.config.objectives, values)}
+            answer = dict(values)
+        else:
+            values = np.atleast_1d(np.asarray(values, dtype=object))
+            if values.ndim != 1 or len(values) != len(self.config.objectives):
+                raise WrongAnswer(f"function {self.config.function} returned {values.size} values for the "
+                                  f"{len(self.config.objectives)} objectives {', '.join(self.config.objectives)}")
+            answer = dict(zip(self.config.objectives, values))
+        for name in [*self.config.objectives, *(c.metric for c in self.config.constraints)]:
+            if name in answer:
+                answer[name] = self._number(name, answer[name])
+        return answer
 
-    def check_names(self) -> None:
+    def _number(self, name: str, value: object) -> float | int:
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            value = value[()]
+        if not is_real_number(value):
+            raise WrongAnswer(f"function {self.config.function} answered {name} = {shown_answer(value)} "
+                              f"({type(value).__name__}), not a number; expected an int or a float "
+                              "(a bool or a text is not taken as one)", key="function")
+        return value
+
+    def check_first_call(self, say: Callable[[str], None] = lambda phase: None) -> None:
         """InputError when the function, called once at the lower bounds before any worker starts,
-        raises or does not give the objectives and constraints the config names."""
+        raises (KeyboardInterrupt and SystemExit too), changes the working folder, or does not give
+        a finite number for each objective and constraint the config names. Run it in a child
+        process (`check_function_problem`): the function may also end or hang the process."""
         lower = np.array([v.lower for v in self.config.variables])
+        at = f"called at the lower bounds {_shortened(lower)}"
+        folder = os.getcwd()
+        say(at)
         try:
             values = self.metrics(lower)
         except WrongAnswer as e:
-            raise InputError(f"objectives: {e}") from None
-        except Exception as e:  # the user's code failed on the first design: nothing can run
-            what = str(e) if isinstance(e, FunctionError) else \
-                f"{self.config.function} raised {type(e).__name__}: {str(e)[:200]}"
-            raise InputError(f"function: {what} (called with the lower bounds {[float(v) for v in lower][:10]}); "
-                             "expected f(x) -> objective values") from None
+            raise InputError(f"{e.key}: {e} ({at})") from None
+        except BaseException as e:  # noqa: BLE001 (the user's code failed on the first design: nothing can run)
+            raise InputError(f"function: {_what_it_raised(self.config.function, e)} ({at}); expected f(x) -> objective values") from None
+        _refuse_folder_change(self.config.function, folder, at)
         for key, name in [*(("objectives", o) for o in self.config.objectives),
                           *(("constraints", c.metric) for c in self.config.constraints)]:
             if name not in values:
                 raise InputError(f"{key}: '{name}' is not among what {self.config.function} returns"
                                  f"{did_you_mean(name, values)}; it returns {', '.join(map(str, values))[:300]}")
+            try:
+                finite = math.isfinite(values[name])
+            except OverflowError:  # an int too large for a float
+                finite = False
+            if not finite:
+                raise InputError(f"function: {self.config.function} answered {name} = {shown_answer(values[name])} "
+                                 f"({at}); expected a finite number")
 
     def close(self) -> None:
         pass
+
+
+def _what_it_raised(function: str, error: BaseException) -> str:
+    """'M:F called sys.exit(3)', 'M:F raised KeyboardInterrupt', 'M:F raised ValueError: ...'."""
+    if isinstance(error, FunctionError):
+        return str(error)
+    try:
+        text = str(error)[:200]
+    except Exception:  # noqa: BLE001 (its own __str__ fails)
+        text = ""
+    return f"{function} raised {type(error).__name__}{': ' + text if text else ''}"
+
+
+def _shortened(values: np.ndarray) -> str:
+    """'[0.0, 1.0]' of a design vector, its first 10 values and '...' if it has more."""
+    shown = ", ".join(repr(float(v)) for v in values[:10])
+    return f"[{shown}{', ...' if len(values) > 10 else ''}]"
+
+
+def _refuse_folder_change(function: str, folder: str, at: str) -> None:
+    """InputError if the process's working folder is no longer `folder` (the function moved it)."""
+    try:
+        now = os.getcwd()
+    except OSError:  # it moved into a folder that has been removed since
+        now = "a folder that no longer exists"
+    if now != folder:
+        raise InputError(f"function: {function} changed the working folder to {now!r} ({at}); a problem "
+                         f"function must leave it as it was ({folder!r}: cosim's folders are relative to it)")
+
+
+def _import_and_call_once(config: OptimizeConfig, say: Callable[[str], None]) -> None:
+    module = config.function.partition(":")[0]
+    folder = os.getcwd()
+    at = f"while its module '{module}' was imported"
+    say(at)
+    evaluator = FunctionEvaluator(config)
+    _refuse_folder_change(config.function, folder, at)
+    evaluator.check_first_call(say)
+
+
+def check_function_problem(config: OptimizeConfig) -> None:
+    """InputError unless the problem function imports and, called once at the lower bounds, gives a
+    finite number for each objective and constraint (see `FunctionEvaluator.check_first_call`). Both
+    run in a child process with `evaluation.timeout` (s) as time limit, so that an exit, a crash,
+    a hang or a change of the working folder there is reported, and cosim's own process stays as it
+    was (cosim never imports the module itself: its workers do)."""
+    timeout = config.evaluation.timeout
+    outcome = call_isolated(lambda say: _import_and_call_once(config, say), timeout)
+    if outcome.ended:
+        ended = outcome.ended.replace(f"within {timeout:g} s", f"within {timeout:g} s (evaluation.timeout)")
+        raise InputError(f"function: {config.function} {ended} ({outcome.phase or 'while it was loaded'}); "
+                         "expected f(x) -> objective values")
 
 
 def make_evaluator(config: OptimizeConfig, base: BaseRun | None = None) -> CosimEvaluator | FunctionEvaluator:
