@@ -282,7 +282,7 @@ class FunctionEvaluator:
         if isinstance(value, np.ndarray) and value.ndim == 0:
             value = value[()]
         if not is_real_number(value):
-            raise WrongAnswer(f"function {self.config.function} answered {name} = {shown_answer(value)} "
+            raise WrongAnswer(f"{self.config.function} answered {name} = {shown_answer(value)} "
                               f"({type(value).__name__}), not a number; expected an int or a float "
                               "(a bool or a text is not taken as one)", key="function")
         return value
@@ -301,7 +301,8 @@ class FunctionEvaluator:
         except WrongAnswer as e:
             raise InputError(f"{e.key}: {e} ({at})") from None
         except BaseException as e:  # noqa: BLE001 (the user's code failed on the first design: nothing can run)
-            raise InputError(f"function: {_what_it_raised(self.config.function, e)} ({at}); expected f(x) -> objective values") from None
+            raise InputError(f"function: {_what_it_raised(self.config.function, e)} ({at}); "
+                             "expected f(x) -> objective values") from None
         _refuse_folder_change(self.config.function, folder, at)
         for key, name in [*(("objectives", o) for o in self.config.objectives),
                           *(("constraints", c.metric) for c in self.config.constraints)]:
@@ -324,6 +325,8 @@ def _what_it_raised(function: str, error: BaseException) -> str:
     """'M:F called sys.exit(3)', 'M:F raised KeyboardInterrupt', 'M:F raised ValueError: ...'."""
     if isinstance(error, FunctionError):
         return str(error)
+    if isinstance(error, SystemExit):
+        return f"{function} called sys.exit({shown_answer(error.code)})"
     try:
         text = str(error)[:200]
     except Exception:  # noqa: BLE001 (its own __str__ fails)
@@ -333,8 +336,8 @@ def _what_it_raised(function: str, error: BaseException) -> str:
 
 def _shortened(values: np.ndarray) -> str:
     """'[0.0, 1.0]' of a design vector, its first 10 values and '...' if it has more."""
-    shown = ", ".join(repr(float(v)) for v in values[:10])
-    return f"[{shown}{', ...' if len(values) > 10 else ''}]"
+    first = ", ".join(repr(float(v)) for v in values[:10])
+    return f"[{first}{', ...' if len(values) > 10 else ''}]"
 
 
 def _refuse_folder_change(function: str, folder: str, at: str) -> None:
@@ -353,7 +356,12 @@ def _import_and_call_once(config: OptimizeConfig, say: Callable[[str], None]) ->
     folder = os.getcwd()
     at = f"while its module '{module}' was imported"
     say(at)
-    evaluator = FunctionEvaluator(config)
+    try:
+        evaluator = FunctionEvaluator(config)
+    except InputError:
+        raise
+    except BaseException as e:  # noqa: BLE001 (a KeyboardInterrupt or SystemExit raised by the module's code)
+        raise InputError(f"function: {_what_it_raised(config.function, e)} ({at})") from None
     _refuse_folder_change(config.function, folder, at)
     evaluator.check_first_call(say)
 
