@@ -198,7 +198,7 @@ def description_of(config: RunConfig, system: BuiltSystem, name: str
 
 # ---- SSD -> run configuration -------------------------------------------------------------------
 
-def _value(package: Package, parameter: Parameter) -> Any:
+def parameter_value(package: Package, parameter: Parameter) -> Any:
     """A parameter's value; a String that is the path of a file in the package becomes the path of
     that file extracted."""
     raw = parameter.value
@@ -219,11 +219,11 @@ def _component_parameters(package: Package) -> dict[str, dict[str, Any]]:
         values[component.name] = {}
         for binding in component.parameter_bindings:
             for parameter in binding.parameter_set.parameters:
-                values[component.name][binding.prefix + parameter.name] = _value(package, parameter)
+                values[component.name][binding.prefix + parameter.name] = parameter_value(package, parameter)
     for binding in package.ssd.system.parameter_bindings:
         for parameter in binding.parameter_set.parameters:
             element, _, variable = (binding.prefix + parameter.name).partition(".")
-            value = _value(package, parameter)
+            value = parameter_value(package, parameter)
             own = values[element].get(variable, value)
             if own != value:
                 package.notices.add("override", f"{package.path}: the system's parameter binding sets "

@@ -215,9 +215,11 @@ def _refuse_unsupported(src: _Source, system: ET.Element) -> None:
 
 
 def _parameter(src: _Source, where: str, parameter: ET.Element) -> Parameter:
-    """One ssv:Parameter's value, with the unit it says it is given in (ssv:Real only) and its line."""
+    """One ssv:Parameter's value, with the unit it says it is given in (ssv:Real only) and its line.
+    A Real must be finite: NaN and INF are refused in every binding, not only in the one that wins."""
     name = parameter.get("name", "")
     line = src.lines.get(parameter)
+    where = f"{where}{src.at(parameter)}"
     for kind in _VALUE_TYPES:
         entry = parameter.find(_q(SSV_NS, kind))
         if entry is None:
@@ -227,7 +229,11 @@ def _parameter(src: _Source, where: str, parameter: ET.Element) -> Parameter:
             raise InputError(f"{src.label}: {where}: ssv:{kind} has no value")
         try:
             if kind == "Real":
-                return Parameter(name, kind, float(raw.replace("INF", "inf")), entry.get("unit"), line)
+                value = float(raw.replace("INF", "inf"))
+                if not math.isfinite(value):
+                    raise InputError(f"{src.label}: {where}: ssv:Real value \"{raw}\" is not a finite number; "
+                                     "expected a finite number")
+                return Parameter(name, kind, value, entry.get("unit"), line)
             if kind == "Integer":
                 return Parameter(name, kind, int(raw), line=line)
             if kind == "Boolean":

@@ -6,6 +6,6 @@ equal units, and no input is fed twice; every parameter exists and
 lies in its declared range; the Gauss–Seidel order follows from the direct-feedthrough graph.
 """
 
-from orchestrator.system.assembly import Component, Link, RecordedSignal, System, build_system
+from orchestrator.system.assembly import Component, Link, RecordedSignal, System, build_system, check_parameter_value
 
-__all__ = ["Component", "Link", "RecordedSignal", "System", "build_system"]
+__all__ = ["Component", "Link", "RecordedSignal", "System", "build_system", "check_parameter_value"]

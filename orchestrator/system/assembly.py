@@ -196,6 +196,14 @@ def _bind(config: RunConfig, loaded: LoadedConfig, components: list[Component]) 
     return bindings
 
 
+def check_parameter_value(name: str, fmu: UnpackedFmu, variable: str, value: Any, where: str) -> Any:
+    """`value` for the parameter `variable` of `fmu` (component `name`) checked as a run configuration's
+    parameter is (the variable a parameter, the value of its type, an Integer in 32 bits, a Real or
+    Integer in its declared range, a String text that names no folder or pipe); the value as applied.
+    InputError naming `where` otherwise."""
+    return _check_parameter(Component(name, fmu), variable, value, where)
+
+
 def _endpoint(components: dict[str, int], system: list[Component], text: str, where: str, role: str):  # noqa: ANN202
     component_name, _, variable_name = text.partition(".")
     if component_name not in components:
