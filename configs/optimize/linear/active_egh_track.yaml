@@ -1,0 +1,5 @@
+# ../active_egh_track.yaml on the linear body: the same variables, objectives, constraints and algorithm; the
+# base run is ../../runs/active_egh_track.yaml with the body swapped (../../runs/linear/active_egh_track.yaml).
+include: ../active_egh_track.yaml
+description: "The active EGH suspension on the estimated obstacle track, as ../active_egh_track.yaml, on the linear body xt28_body_linear."
+base: ../../runs/linear/active_egh_track.yaml
