@@ -7,6 +7,8 @@
     cosim metrics DIR [--set metrics.K=V]      recompute DIR/metrics.json from the saved time series
     cosim optimize CONFIG [--out DIR] [--workers N | --scheduler tcp://H:P] [--resume] [--set K=V]
     cosim linearize CONFIG [--out FILE] [--force] [--component NAME] [--set K=V]   the body's A, B, C, D
+    cosim validate-linear OPT_DIR [--designs N] [--out DIR] [--force] [--workers N]   a linear-body
+                                         optimization's Pareto designs re-simulated on the non-linear body
 
 Exit codes: 0 success, 1 a build or simulation failed, 2 bad input.
 """
@@ -80,6 +82,13 @@ def _linearize(args: argparse.Namespace) -> int:
                              component=args.component, tolerance=args.tolerance, verbose=args.verbose)
 
 
+def _validate_linear(args: argparse.Namespace) -> int:
+    from orchestrator.study.validate_linear import validate_linear
+
+    return validate_linear(args.opt_dir, args.designs, Path(args.out) if args.out else None, force=args.force,
+                           workers=args.workers)
+
+
 def _add_set(parser: argparse.ArgumentParser, help_text: str) -> None:
     """The `--set KEY=VALUE` option every config-reading command takes (repeatable, values as YAML)."""
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=help_text)
@@ -150,6 +159,18 @@ def parser() -> argparse.ArgumentParser:
     linearize.add_argument("--verbose", action="store_true", help="the whole step study and every mode")
     _add_set(linearize, "override a config value, e.g. components.susp.parameters.k_front=90000")
     linearize.set_defaults(func=_linearize)
+
+    validate_linear = sub.add_parser("validate-linear", help="re-simulate a linear-body optimization's Pareto "
+                                                             "designs on the non-linear body")
+    validate_linear.add_argument("opt_dir", metavar="OPT_DIR", help="the result folder of 'cosim optimize' of a "
+                                                                    "linear-body config (configs/optimize/linear/)")
+    validate_linear.add_argument("--designs", type=int, default=10, help="Pareto designs to take, evenly spread "
+                                                                         "along the front (default 10)")
+    validate_linear.add_argument("--out", help="result folder (default OPT_DIR/validate_linear)")
+    validate_linear.add_argument("--force", action="store_true", help="replace an existing result folder")
+    validate_linear.add_argument("--workers", type=int, default=2, help="local worker processes (default 2; 1: "
+                                                                        "in this process)")
+    validate_linear.set_defaults(func=_validate_linear)
     return p
 
 
