@@ -261,10 +261,10 @@ def validate_linear(opt_dir: str | Path, designs: int = 10, out: Path | None = N
     if workers < 1:
         raise InputError(f"--workers {workers}: expected a number of worker processes of at least 1")
     config, saved_base, front = _read_folder(opt_dir)
+    base, body, nonlinear_fmu = nonlinear_base(config, saved_base, opt_dir / "config.yaml")
     if len(front) < designs:
         raise InputError(f"OPT_DIR {opt_dir}: its Pareto front holds {len(front)} feasible design(s), fewer than "
                          f"the {designs} asked for (--designs {len(front)} or fewer)")
-    base, body, nonlinear_fmu = nonlinear_base(config, saved_base, opt_dir / "config.yaml")
     folder = ResultFolder(out or opt_dir / OUT_NAME, overwrite=force)
     picked = [front[i] for i in evenly_spread(np.array([r["objectives"] for r in front]), designs)]
     print(f"validate-linear: {designs} of the {len(front)} Pareto designs of {opt_dir}, re-simulated with "
