@@ -51,6 +51,7 @@ typedef struct {
 typedef struct {
     LinearModel *model;
     char key[1200];       /* path and file stamp the model was read from */
+    char *path;           /* the file the model was read from (malloc'd) */
     int *input_index;     /* R_ index of file input j */
     double *z;            /* [dx; du]: the state and the inputs held over the last step */
     double *dx_next, *sum, *work;
@@ -86,6 +87,7 @@ static void free_priv(LinearPriv *priv)
 {
     if (!priv) return;
     linear_model_free(priv->model);
+    free(priv->path);
     free(priv->input_index);
     free(priv->z);
     free(priv->dx_next);
@@ -166,10 +168,22 @@ static char *matching_resource(ModelInstance *m)
     return found;
 }
 
-/* The matrices file's path (malloc'd), or NULL after model_error. */
+static char *copy_of(const char *text)
+{
+    char *copy = malloc(strlen(text) + 1);
+    if (copy) strcpy(copy, text);
+    return copy;
+}
+
+/* The matrices file's path (malloc'd), or NULL after model_error. A reset run at the same
+ * parameters takes the shipped model it used before without reading the others again. */
 static char *matrices_path(ModelInstance *m)
 {
     const char *file = m->s[S_matrices] ? m->s[S_matrices] : "";
+    const LinearPriv *priv = m->priv;
+    char differs[200];
+    if (!file[0] && priv && priv->path && priv->model && !parameter_differs(m, priv->model, differs, sizeof differs))
+        return copy_of(priv->path);
     if (!file[0]) return matching_resource(m);
     char *path = malloc(strlen(file) + 1);
     if (path) strcpy(path, file);
@@ -389,6 +403,7 @@ fmi2Status model_setup(ModelInstance *m)
             return fmi2Error;
         }
         snprintf(priv->key, sizeof priv->key, "%s", key);
+        priv->path = copy_of(path);
     }
     fmi2Status status = check_parameters(m, path, priv->model);
     free(path);
