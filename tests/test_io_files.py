@@ -141,6 +141,7 @@ def test_an_input_file_drives_integer_enumeration_and_boolean_inputs_held_as_fmp
     ("p.n_in", "3e9", "3000000000.0 at t = 0.25 s; expected whole numbers within fmi2Integer's range"),
     ("p.m_in", "1.5", "expected whole numbers within fmi2Integer's range (an Enumeration input)"),
     ("p.flag_in", "2", "2.0 at t = 0.25 s; expected 0 or 1 (a Boolean input)"),
+    ("p.m_in", "7", "7.0 at t = 0.25 s; expected an item of m_inType (low=1, mid=2, high=3)"),
     ("p.label_in", "1", "p.label_in is a String input; an input file (numbers) drives Real, Integer, Enumeration"),
 ])
 def test_an_input_file_value_a_typed_input_cannot_take_is_bad_input(fmus, tmp_path, capsys, column, value, expected):

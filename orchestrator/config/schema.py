@@ -16,6 +16,7 @@ from orchestrator.config.validation import Strict, error_origin, key_in_file, va
 from orchestrator.config.vehicle import Topology, refuse_changed_vehicle_data
 
 ParameterValue = float | int | bool | str
+FMI_INT_MAX = 2**31 - 1  # counts the compiled master takes as a C int
 
 
 def is_component_dot_variable(text: str) -> bool:
@@ -64,7 +65,7 @@ class Experiment(Strict):
     step: float = Field(gt=0.0, description="communication step, s")
     master: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
     extrapolation: Literal[0, 1] = Field(0, description="input extrapolation order: 0 hold, 1 linear")
-    init_iterations: int = Field(100, ge=0, description="output exchanges before the first step")
+    init_iterations: int = Field(100, ge=0, le=FMI_INT_MAX, description="output exchanges before the first step")
     init_tolerance: float = Field(1e-10, gt=0.0, description="relative settle tolerance of initialization")
     cross_check: bool = Field(False, description="fmpy-SSP-compatible start: connections at zero, no settling")
     tear: list[str] = Field(default_factory=list, description="Gauss-Seidel: connected inputs (COMPONENT.VARIABLE) "
@@ -73,7 +74,8 @@ class Experiment(Strict):
     algebraic_loops: Literal["tear", "iterate"] = Field(
         "tear", description="direct-feedthrough cycles: 'tear' reads the torn links a step late; 'iterate' also "
         "solves each cycle at every communication point by fixed-point exchange of its Real values")
-    loop_iterations: int = Field(100, ge=1, description="iterate: exchanges at most per communication point")
+    loop_iterations: int = Field(100, ge=1, le=FMI_INT_MAX, description="iterate: exchanges at most per communication "
+                                 "point")
     loop_tolerance: float = Field(1e-10, gt=0.0, description="iterate: relative change at which a cycle has converged")
     limits: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="signal -> [low, high]: the run fails when a signal leaves its range")

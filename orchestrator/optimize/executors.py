@@ -149,11 +149,14 @@ class LocalExecutor:
         self.context = mp.get_context("spawn")
         self.timeout = config.evaluation.timeout
         self.started_workers = 0
-        self.workers = [self._start() for _ in range(workers)]
+        self.workers: list[_Worker] = []
         try:
+            for _ in range(workers):
+                self.workers.append(self._start())
             for worker in self.workers:
                 worker.wait_ready()
-        except BaseException:  # one refused: stop them all (else they linger, writing to closed pipes)
+        except BaseException:  # one refused, or Ctrl-C while they start: stop every one started (else
+            # they linger, writing to closed pipes, or print a traceback as their start is cut short)
             for worker in self.workers:
                 worker.stop(kill=True)
             remove_what_workers_left()

@@ -10,6 +10,7 @@ the vehicle data or the linearization's code.
 from __future__ import annotations
 
 import hashlib
+import re
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,9 @@ def _points(path: Path) -> tuple[Path, dict[str, list[str]]]:
         raise InputError(f"{path}: expected 'config: FILE' and 'points: {{NAME: {{KEY: VALUE, ...}}, ...}}'")
     settings = {}
     for name, values in points.items():
+        if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_]+", name):
+            raise InputError(f"{path}: points: {name!r} is not a name of letters, digits and _ (it names the linear "
+                             "model's file in the FMU's resources/)")
         if not isinstance(values, dict):
             raise InputError(f"{path}: points.{name}: expected a mapping of configuration keys to values")
         settings[str(name)] = [f"{key}={_value(value, f'{path}: points.{name}.{key}')}" for key, value in values.items()]

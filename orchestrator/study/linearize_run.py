@@ -9,6 +9,7 @@ locked joint, no Model Exchange, a component with internal dynamics, an existing
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -53,23 +54,32 @@ def linearize_config(config: str | Path, overrides: list[str] | None = None, com
     """The body's linearization, the coupled A, its modes, the names of the components closed around
     the body and the names of the coupled A's states (the body's, then 'component.state' of the other
     components with Model Exchange); InputError for bad input."""
+    if not (math.isfinite(tolerance) and tolerance > 0.0):
+        raise InputError(f"--tolerance {tolerance:g}: expected a finite number > 0 (the largest |dx/dt| allowed "
+                         "at the operating point)")
     prepared = prepare(config, overrides)
     k = body_component(prepared.system, component)
     loaded = LoadedSystem(prepared.system)
     try:
         loaded.initialize()
-        result = linearize_body(loaded, k, tolerance)
-        coupled, names, notes = closed_loop(result.model, loaded, k, result.study.chosen, tolerance)
+        with np.errstate(all="ignore"):  # a non-finite result is refused below, by name
+            result = linearize_body(loaded, k, tolerance)
+            coupled, names, notes = closed_loop(result.model, loaded, k, result.study.chosen, tolerance)
+            if not np.isfinite(coupled).all():
+                raise np.linalg.LinAlgError("the coupled matrix is not finite")
+            found = modes(coupled, result.model, {v.name: v.unit or "" for v in
+                                                  prepared.system.components[k].fmu.description.modelVariables}, names)
+    except np.linalg.LinAlgError as e:  # parameters so extreme that the closure or its modes cannot be solved
+        raise InputError(f"{config}: the linearized machine cannot be solved at these parameters ({e}); check the "
+                         "values set (an extreme speed, mass or stiffness)") from None
     finally:
         loaded.close()
     if notes:
         raise InputError(f"{config}: the coupled machine cannot be linearized by feedthrough: {notes[0]} (a "
                          "semi-active or active controller's lag or filter state); linearize the passive machine "
                          "(the body's linear model is the same)")
-    body = prepared.system.components[k]
-    units = {v.name: v.unit or "" for v in body.fmu.description.modelVariables}
     closed = [c.name for i, c in enumerate(prepared.system.components) if i != k]
-    return result, coupled, modes(coupled, result.model, units, names), closed, names
+    return result, coupled, found, closed, names
 
 
 def linearize_to_file(config: str | Path, overrides: list[str] | None, out: Path | None, force: bool = False,

@@ -10,6 +10,7 @@ column 0 and 1; a String input cannot be driven from a table of numbers.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -33,9 +34,10 @@ _KIND = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolea
 _INT32 = (-2**31, 2**31 - 1)
 
 
-def _check_values(table: InputTable, column: int, variable_type: str, label: str) -> None:
-    """InputError unless the column's values are ones the input's type can take."""
-    values = table.values[:, column]
+def _check_values(table: InputTable, column: int, variable: Any, label: str) -> None:  # noqa: ANN401
+    """InputError unless the column's values are ones the input's type can take (an Enumeration's:
+    its items)."""
+    values, variable_type = table.values[:, column], variable.type
     if variable_type == "Boolean":
         bad = ~np.isin(values, (0.0, 1.0))
         expected = "0 or 1 (a Boolean input)"
@@ -44,6 +46,11 @@ def _check_values(table: InputTable, column: int, variable_type: str, label: str
         expected = f"whole numbers within fmi2Integer's range (an {variable_type} input)"
     else:
         return
+    items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", None) or []}
+    if variable_type == "Enumeration" and items and not bad.any():
+        bad = ~np.isin(values, list(items.values()))
+        listed = ", ".join(f"{name}={value}" for name, value in items.items())
+        expected = f"an item of {variable.declaredType.name} ({listed})"
     if bad.any():
         row = int(np.argmax(bad))
         raise InputError(f"{label}: {float(values[row])!r} at t = {table.time[row]:.6g} s; expected {expected}")
@@ -74,7 +81,7 @@ def driven_inputs(table: InputTable, components: list, connected: set[str], wher
                              "Integer, Enumeration and Boolean inputs")
         if name in connected:
             raise InputError(f"{label}: {name} is fed by a connection too; an input takes one source")
-        _check_values(table, column, variable.type, label)
+        _check_values(table, column, variable, label)
         kind = _KIND[variable.type]
         driven.append(DrivenInput(index[component_name], name, variable.valueReference, column,
                                   kind == "Real" and variable.variability == "continuous", kind))
