@@ -62,6 +62,8 @@ BAD = [
     ("time,probe.y\n0,0\n", "column 'probe.y': probe (end_probe.fmu) 'y' is not an input (causality output); its inputs: u, w"),
     ("time,probe.u\n0,0,1\n", "line 2: 3 values; expected 2"),
     ("time\n0\n", "line 1: only a time column"),
+    ("time,probe.u\n0,1_000\n", "line 2, column 'probe.u': '1_000' is not a plain decimal number"),
+    ("time,probe.u\n0,\u0661\u0662\n", "line 2, column 'probe.u': '\u0661\u0662' is not a plain decimal number"),
 ]
 
 
