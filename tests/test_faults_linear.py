@@ -50,3 +50,13 @@ def test_an_operating_point_name_that_is_not_a_plain_name_is_refused(tmp_path, n
     points.write_text(f"config: {FLAT}\npoints:\n  '{name}': {{components.body.parameters.speed: 0.0}}\n")
     with pytest.raises(InputError, match="is not a name of letters, digits and _"):
         _points(points)
+
+
+def test_an_out_that_is_a_symbolic_link_is_refused_even_with_force(fmus, tmp_path, capsys):
+    """--force replaces the file named, and never writes through a link to another file."""
+    target = tmp_path / "elsewhere.txt"
+    target.write_text("the user's")
+    (tmp_path / "model.txt").symlink_to(target)
+    assert main(["linearize", FLAT, "--out", str(tmp_path / "model.txt"), "--force"]) == 2
+    assert "model.txt: is a symbolic link" in capsys.readouterr().err
+    assert target.read_text() == "the user's"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,8 @@ def _mode_record(mode: Mode) -> dict:
 
 def _check_writable(paths: list[Path], force: bool) -> None:
     for path in paths:
+        if path.is_symlink():  # --force replaces a file, never writes through a link to another
+            raise InputError(f"--out {path}: is a symbolic link (to {os.readlink(path)}); give the file itself")
         if path.exists() and not force:
             raise InputError(f"--out {path}: exists; give another --out or --force to replace it")
         if path.exists() and not path.is_file():
