@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import orchestrator  # noqa: F401  (before numpy: one BLAS thread per process, as in `cosim optimize`)
 import numpy as np
@@ -30,6 +29,7 @@ import numpy as np
 from orchestrator.master import Simulator
 from orchestrator.paths import configs_dir, fmu_out_dir
 from orchestrator.study.run import prepare
+from evaluation_split import middle_design, timed_evaluation  # benchmarks/, the script's own folder
 
 LINEAR_BODY = [f"components.body.fmu={fmu_out_dir() / 'xt28_body_linear.fmu'}"]
 MIDPOINT = ["components.body.parameters.integrator_order=2"]
@@ -66,8 +66,7 @@ def per_step(stop: float, rounds: int) -> dict[str, dict[str, dict]]:
 
 def per_evaluation(repeat: int) -> dict[str, dict[str, dict]]:
     """optimize config -> body -> median wall time (ms) of one evaluation and of its parts."""
-    from orchestrator.metrics.run_metrics import evaluate as run_metrics
-    from orchestrator.optimize.evaluation import CosimEvaluator, design_parameters
+    from orchestrator.optimize.evaluation import CosimEvaluator
     from orchestrator.optimize.spec import read_optimize_config
 
     evaluators = {}
@@ -80,17 +79,9 @@ def per_evaluation(repeat: int) -> dict[str, dict[str, dict]]:
     try:
         for k in range(repeat + 1):  # the first round warms up
             for key, evaluator in evaluators.items():
-                x = np.array([(v.lower + v.upper) / 2 for v in evaluator.config.variables])
-                parameters = design_parameters(evaluator.config, x)
-                t0 = time.perf_counter()
-                result = evaluator.simulator.run(parameters=parameters)
-                t1 = time.perf_counter()
-                run_metrics(result.frame(), evaluator.metrics_config)
-                t2 = time.perf_counter()
-                evaluator.slope_response(parameters)
-                t3 = time.perf_counter()
+                parts = timed_evaluation(evaluator, middle_design(evaluator.config))
                 if k:
-                    samples[key].append((t3 - t0, t1 - t0, result.loop_seconds, t2 - t1, t3 - t2))
+                    samples[key].append(tuple(parts[p] for p in ("total", "simulation", "loop", "metrics", "slope")))
     finally:
         for evaluator in evaluators.values():
             evaluator.close()

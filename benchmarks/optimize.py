@@ -25,31 +25,24 @@ import numpy as np
 
 from orchestrator.optimize.driver import run_optimization
 from orchestrator.paths import configs_dir
+from evaluation_split import middle_design, timed_evaluation  # benchmarks/, the script's own folder
 
 CONFIG = configs_dir() / "optimize" / "passive_track.yaml"
 
 
 def split_of_one_evaluation(repeat: int = 7) -> dict[str, float]:
     """Time of one evaluation's parts (median of `repeat`), measured in this process on the default design."""
-    from orchestrator.metrics.run_metrics import evaluate as run_metrics
-    from orchestrator.optimize.evaluation import CosimEvaluator, design_parameters
+    from orchestrator.optimize.evaluation import CosimEvaluator
     from orchestrator.optimize.spec import read_optimize_config
 
     config, _ = read_optimize_config(CONFIG)
     evaluator = CosimEvaluator(config)
-    x = np.array([(v.lower + v.upper) / 2 for v in config.variables])
-    parameters = design_parameters(config, x)
+    x = middle_design(config)
     evaluator.metrics(x)  # warm up
     rows = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = evaluator.simulator.run(parameters=parameters)
-        t1 = time.perf_counter()
-        run_metrics(result.frame(), evaluator.metrics_config)
-        t2 = time.perf_counter()
-        evaluator.slope_response(parameters)
-        t3 = time.perf_counter()
-        rows.append((t1 - t0, t2 - t1, t3 - t2, result.loop_seconds))
+        parts = timed_evaluation(evaluator, x)
+        rows.append((parts["simulation"], parts["metrics"], parts["slope"], parts["loop"]))
     evaluator.close()
     median = np.median(np.array(rows), axis=0)
     return {"simulation (15 s run)": median[0], "metrics": median[1], "slope test (5.5 s at 4 ms)": median[2],

@@ -93,20 +93,24 @@ def _zero_crossing_frequency(time: np.ndarray, signal: np.ndarray) -> float:
     return 1.0 / (2.0 * np.mean(np.diff(time[crossing[:6]])))
 
 
+def _free_response(kick: str, names: list[str]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The non-linear machine's free response to a body parameter `kick` on the flat road, 8 s: the
+    time from 0.5 s (the wheel hop died out) and each signal less its start value."""
+    prepared = prepare(FLAT, [f"components.body.parameters.{kick}", "experiment.stop=8",
+                              f"record.signals=[{', '.join(names)}]"])
+    with Simulator(prepared.system) as simulator:
+        run = simulator.run()
+    assert run.ok
+    keep = run.time >= 0.5
+    return run.time[keep] - 0.5, [(run.signal(n) - run.signal(n)[0])[keep] for n in names]
+
+
 def test_heave_and_pitch_frequencies_match_the_free_response_within_2_percent(flat):
     """A vertical kick (init_vz) on the flat road excites heave and pitch, which the centre of mass
     behind the middle axle couples; after the wheel hop has died out (0.5 s) z_cm and pitch are fitted
     together by two damped sinusoids, started from the zero-crossing frequency of z_cm +-5 %."""
     found = {mode.name: mode for mode in flat[2]}
-    prepared = prepare(FLAT, ["components.body.parameters.init_vz=0.01", "experiment.stop=8",
-                              "record.signals=[body.z_cm, body.pitch]"])
-    with Simulator(prepared.system) as simulator:
-        run = simulator.run()
-    assert run.ok
-    keep = run.time >= 0.5
-    time = run.time[keep] - 0.5
-    z = run.signal("body.z_cm")
-    signals = [(z - z[0])[keep], (run.signal("body.pitch") - run.signal("body.pitch")[0])[keep]]
+    time, signals = _free_response("init_vz=0.01", ["body.z_cm", "body.pitch"])
     rough = _zero_crossing_frequency(time, signals[0])
     measured = _fit_damped_sinusoids(time, signals, [0.95 * rough, 1.05 * rough])
     linear = np.sort([found["heave"].damped_frequency, found["pitch"].damped_frequency])
@@ -126,14 +130,7 @@ def test_the_roll_frequency_matches_the_free_response_within_2_percent(flat):
     lateral deflection, Model Exchange states of the coupled machine, gives its stiffness); the
     faster, the roll about a high axis, has decayed to a tenth by 0.5 s and is not asserted."""
     roll = _oscillation(flat[2], "roll+sway")
-    prepared = prepare(FLAT, ["components.body.parameters.init_roll_rate=0.01", "experiment.stop=8",
-                              "record.signals=[body.roll]"])
-    with Simulator(prepared.system) as simulator:
-        run = simulator.run()
-    assert run.ok
-    keep = run.time >= 0.5
-    time = run.time[keep] - 0.5
-    signal = (run.signal("body.roll") - run.signal("body.roll")[0])[keep]
+    time, (signal,) = _free_response("init_roll_rate=0.01", ["body.roll"])
     rough = _zero_crossing_frequency(time, signal)
     measured = _fit_damped_sinusoids(time, [signal], [rough, 5.0 * rough])[0]
     assert abs(roll.damped_frequency / measured - 1.0) < FREQUENCY_TOLERANCE, (roll.damped_frequency, measured)

@@ -163,3 +163,13 @@ def consistency_problems(description: ModelDescription) -> list[str]:
                             f"'{second.name}' (line {second.sourceline}, {second.causality}) share the "
                             f"{kind} valueReference {reference}; each input and parameter needs its own")
     return problems
+
+
+def enumeration_items(variable) -> dict[str, int]:  # noqa: ANN001 (fmpy ScalarVariable)
+    """The items of an Enumeration variable's type, name -> value ({} for another variable)."""
+    return {item.name: int(item.value) for item in getattr(variable.declaredType, "items", None) or []}
+
+
+def items_text(items: dict[str, int]) -> str:
+    """'low=1, mid=2, high=3'."""
+    return ", ".join(f"{name}={value}" for name, value in items.items())

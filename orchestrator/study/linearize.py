@@ -195,6 +195,17 @@ def input_scales(u0: np.ndarray, units: list[str]) -> np.ndarray:
     return scales
 
 
+def _slopes(evaluate, base: np.ndarray, j: int, step: float) -> tuple[np.ndarray, np.ndarray]:  # noqa: ANN001
+    """d(derivatives)/d(base[j]) and d(outputs)/d(base[j]) by a central difference of `evaluate`
+    (base -> (derivatives, outputs)) with a perturbation of `step`."""
+    plus, minus = base.copy(), base.copy()
+    plus[j] += step
+    minus[j] -= step
+    (f_plus, y_plus), (f_minus, y_minus) = evaluate(plus), evaluate(minus)
+    width = plus[j] - minus[j]  # the perturbation as the doubles hold it
+    return (f_plus - f_minus) / width, (y_plus - y_minus) / width
+
+
 def central_differences(body: ModelExchangeBody, x0: np.ndarray, u0: np.ndarray, dx: np.ndarray,
                         du: np.ndarray) -> Jacobians:
     """A, B, C, D by central differences with perturbation dx of each state and du of each input (an
@@ -202,21 +213,10 @@ def central_differences(body: ModelExchangeBody, x0: np.ndarray, u0: np.ndarray,
     nx, nu, ny = len(x0), len(u0), len(body.outputs)
     A, B, C, D = np.empty((nx, nx)), np.zeros((nx, nu)), np.empty((ny, nx)), np.zeros((ny, nu))
     for j in range(nx):
-        plus, minus = x0.copy(), x0.copy()
-        plus[j] += dx[j]
-        minus[j] -= dx[j]
-        (f_plus, y_plus), (f_minus, y_minus) = body.evaluate(plus, u0), body.evaluate(minus, u0)
-        A[:, j] = (f_plus - f_minus) / (plus[j] - minus[j])
-        C[:, j] = (y_plus - y_minus) / (plus[j] - minus[j])
+        A[:, j], C[:, j] = _slopes(lambda x: body.evaluate(x, u0), x0, j, dx[j])
     for j in range(nu):
-        if du[j] == 0.0:
-            continue
-        plus, minus = u0.copy(), u0.copy()
-        plus[j] += du[j]
-        minus[j] -= du[j]
-        (f_plus, y_plus), (f_minus, y_minus) = body.evaluate(x0, plus), body.evaluate(x0, minus)
-        B[:, j] = (f_plus - f_minus) / (plus[j] - minus[j])
-        D[:, j] = (y_plus - y_minus) / (plus[j] - minus[j])
+        if du[j] != 0.0:
+            B[:, j], D[:, j] = _slopes(lambda u: body.evaluate(x0, u), u0, j, du[j])
     body.evaluate(x0, u0)
     return Jacobians(A, B, C, D)
 

@@ -15,6 +15,7 @@ from orchestrator.config.loader import LoadedConfig
 from orchestrator.config.schema import Connection, RunConfig
 from orchestrator.errors import InputError, did_you_mean, shown
 from orchestrator.fmu.archive import UnpackedFmu, unpack
+from orchestrator.fmu.description import enumeration_items, items_text
 from orchestrator.fmu.model_table import allowed_in
 from orchestrator.fmu.python_modules import python_modules
 from orchestrator.system.bindings import Key, bound_values, read_bindings
@@ -118,8 +119,8 @@ def _reads_as_number(text: str) -> bool:
 
 def _enumeration_value(variable: Any, value: Any, where: str) -> int:  # noqa: ANN401 (fmpy ScalarVariable)
     """The value an Enumeration parameter takes: one of its type's items, by value or by name."""
-    items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", None) or []}
-    listed = ", ".join(f"{name}={number}" for name, number in items.items())
+    items = enumeration_items(variable)
+    listed = items_text(items)
     if isinstance(value, float) and value.is_integer():
         value = int(value)
     if isinstance(value, str) and value in items:

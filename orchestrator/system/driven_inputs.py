@@ -16,6 +16,7 @@ import numpy as np
 
 from orchestrator.config.input_file import InputTable
 from orchestrator.errors import InputError, did_you_mean
+from orchestrator.fmu.description import enumeration_items, items_text
 
 
 @dataclass(frozen=True)
@@ -46,11 +47,10 @@ def _check_values(table: InputTable, column: int, variable: Any, label: str) -> 
         expected = f"whole numbers within fmi2Integer's range (an {variable_type} input)"
     else:
         return
-    items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", None) or []}
+    items = enumeration_items(variable)
     if variable_type == "Enumeration" and items and not bad.any():
         bad = ~np.isin(values, list(items.values()))
-        listed = ", ".join(f"{name}={value}" for name, value in items.items())
-        expected = f"an item of {variable.declaredType.name} ({listed})"
+        expected = f"an item of {variable.declaredType.name} ({items_text(items)})"
     if bad.any():
         row = int(np.argmax(bad))
         raise InputError(f"{label}: {float(values[row])!r} at t = {table.time[row]:.6g} s; expected {expected}")
