@@ -55,11 +55,7 @@ class ComponentLayout:
     output_offset: int = 0
     typed_inputs: dict[str, Ports] = field(default_factory=_ports)  # TYPED -> ports
     typed_outputs: dict[str, Ports] = field(default_factory=_ports)
-
-    @property
-    def transformed(self) -> bool:
-        """Whether any Real input receives other than its source's value."""
-        return any(f != 1.0 for f in self.input_factor) or any(o != 0.0 for o in self.input_offset)
+    transformed: bool = False  # whether any Real input receives other than its source's value
 
     def input_values(self, source: np.ndarray) -> list[float]:
         """The Real inputs from the slots of `source` (a buffer), converted as their connections say."""
@@ -146,6 +142,7 @@ def signal_layout(system: System) -> SignalLayout:
         layout.input_stale.append(int(jacobi or position[link.source] >= position[link.target]))
         layout.input_factor.append(link.factor)
         layout.input_offset.append(link.offset)
+        layout.transformed = layout.transformed or link.transformed
     limits = list(system.limits.items())
     return SignalLayout(
         slots=slots,
